@@ -1,0 +1,27 @@
+# Damage forecast of the turnout (MODELS.md section 6): ballast settlement per bearer and
+# crossing geometry change, versus traffic, with uncertainty bands.
+std_msgs/Header header                 # stamp: time the forecast was made; frame_id: turnout id
+string turnout_id
+string traffic_id                      # traffic mix config the forecast runs (config/traffic)
+string settlement_model                # "hettler" or "sato"
+string stiffness_source                # passage id of the StiffnessEstimate used ("config" if none)
+float64 start_mgt                      # traffic already carried at the start of the forecast, MGT
+
+# steps (length S)
+uint32 steps
+float64[] mgt                          # traffic at each step, MGT
+float64[] days                         # calendar time at each step, days from the start
+float64[] peak_contact_force_n         # 250 Hz low-passed peak wheel-rail force of the mix (seed 003)
+float64[] crossing_change_m            # crossing geometry change (lowering of the running surface), median
+float64[] crossing_change_p05_m        # 5 % band
+float64[] crossing_change_p95_m        # 95 % band
+
+# bearers (length B) x steps, bearer-major: index b * steps + s
+string[] bearer_ids
+float64[] bearer_x_m
+float32[] settlement_m                 # settlement (mean of both ends), median
+float32[] settlement_p05_m
+float32[] settlement_p95_m
+
+uint32 samples                         # Monte-Carlo samples behind the bands (1: no bands)
+float64 wall_time_s

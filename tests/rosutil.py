@@ -1,0 +1,27 @@
+"""Helpers for node-graph tests: wait on conditions, never sleep."""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+
+def spin_until(executor, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Spin `executor` until `predicate()` holds or `timeout` seconds pass; return predicate()."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not predicate():
+        executor.spin_once(timeout_sec=0.05)
+    return predicate()
+
+
+def tx_packets_off_loopback(dev: Path = Path("/proc/net/dev")) -> dict[str, int]:
+    """TX packet counter of every non-loopback interface (/proc/net/dev)."""
+    out: dict[str, int] = {}
+    for line in dev.read_text().splitlines()[2:]:
+        name, _, rest = line.partition(":")
+        name = name.strip()
+        if name == "lo":
+            continue
+        fields = rest.split()
+        out[name] = int(fields[9])  # receive: 8 fields, then transmit bytes, packets
+    return out

@@ -1,0 +1,108 @@
+"""Build and check the raw messages of the contract, as rosbags objects.
+
+The checks work on any object with the message's fields (rosbags dataclasses and
+rclpy messages alike), so the ingest stage uses the same functions live and offline.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from turnout_twin.bags.errors import BagError
+from turnout_twin.bags.typestore import msg_class
+from turnout_twin.interfaces import MSG_PACKAGE, RAIL_NAMES, SENSOR_KINDS
+
+SENSOR_BLOCK = f"{MSG_PACKAGE}/msg/SensorBlock"
+PROFILE_SCAN = f"{MSG_PACKAGE}/msg/ProfileScan"
+#: largest block accepted from a message (channels x samples): 64 channels x 10 s at 2 kHz
+MAX_BLOCK_VALUES = 64 * 20_000
+
+
+class MessageError(BagError):
+    """A message violates the contract (INTERFACES.md section 2); says which field and why."""
+
+
+def header(stamp_ns: int, frame_id: str) -> Any:
+    """std_msgs/Header with the stamp split into sec/nanosec."""
+    Header = msg_class("std_msgs/msg/Header")
+    return Header(stamp=time_msg(stamp_ns), frame_id=frame_id)
+
+
+def time_msg(stamp_ns: int) -> Any:
+    Time = msg_class("builtin_interfaces/msg/Time")
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def stamp_ns(stamp: Any) -> int:
+    """builtin_interfaces/Time (any implementation) -> integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def sensor_block(*, stamp_ns: int, turnout_id: str, sensor_kind: str, channel_ids: list[str],
+                 sample_rate_hz: float, data: np.ndarray) -> Any:
+    """A SensorBlock from a (channels, samples) array in SI units.
+
+    Raises:
+        MessageError: unknown sensor kind, data shape not matching channel_ids.
+    """
+    arr = np.asarray(data, dtype=np.float32)
+    if sensor_kind not in SENSOR_KINDS:
+        raise MessageError(f"SensorBlock.sensor_kind: expected one of {sorted(SENSOR_KINDS)}, got {sensor_kind!r}")
+    if arr.ndim != 2 or arr.shape[0] != len(channel_ids):
+        raise MessageError(f"SensorBlock.data: expected shape ({len(channel_ids)}, samples), got {arr.shape}")
+    cls = msg_class(SENSOR_BLOCK)
+    return cls(header=header(stamp_ns, turnout_id), sensor_kind=sensor_kind, channel_ids=list(channel_ids),
+               sample_rate_hz=float(sample_rate_hz), samples_per_channel=int(arr.shape[1]),
+               data=np.ascontiguousarray(arr).reshape(-1))
+
+
+def sensor_block_array(msg: Any) -> np.ndarray:
+    """The (channels, samples) float32 view of a SensorBlock's data, after checking it.
+
+    Raises:
+        MessageError: wrong kind, non-positive or non-finite sample rate, data length not
+            channels x samples_per_channel, block larger than MAX_BLOCK_VALUES.
+    """
+    kind = msg.sensor_kind
+    if kind not in SENSOR_KINDS:
+        raise MessageError(f"SensorBlock.sensor_kind: expected one of {sorted(SENSOR_KINDS)}, got {kind!r}")
+    fs = float(msg.sample_rate_hz)
+    if not math.isfinite(fs) or fs <= 0:
+        raise MessageError(f"SensorBlock.sample_rate_hz: expected a positive number, got {fs}")
+    n_ch, n_s = len(msg.channel_ids), int(msg.samples_per_channel)
+    if n_ch == 0 or n_s == 0:
+        raise MessageError(f"SensorBlock: empty block ({n_ch} channels x {n_s} samples)")
+    if n_ch * n_s > MAX_BLOCK_VALUES:
+        raise MessageError(f"SensorBlock: {n_ch} x {n_s} values exceed the limit of {MAX_BLOCK_VALUES}")
+    data = msg.data
+    arr = np.frombuffer(data, dtype=np.float32) if not isinstance(data, np.ndarray) else data.astype(np.float32, copy=False)
+    if arr.size != n_ch * n_s:
+        raise MessageError(f"SensorBlock.data: expected {n_ch} x {n_s} = {n_ch * n_s} values, got {arr.size}")
+    return arr.reshape(n_ch, n_s)
+
+
+def profile_scan(*, stamp_ns: int, turnout_id: str, rail: str, position_m: float,
+                 y_m: np.ndarray, z_m: np.ndarray) -> Any:
+    """A ProfileScan of one rail cross-section.
+
+    Raises:
+        MessageError: unknown rail, y/z of different lengths.
+    """
+    y = np.asarray(y_m, dtype=np.float32)
+    z = np.asarray(z_m, dtype=np.float32)
+    check_profile_fields(rail, position_m, y, z)
+    cls = msg_class(PROFILE_SCAN)
+    return cls(header=header(stamp_ns, turnout_id), rail=rail, position_m=float(position_m), y_m=y, z_m=z)
+
+
+def check_profile_fields(rail: str, position_m: float, y: np.ndarray, z: np.ndarray) -> None:
+    """Raises MessageError if a profile's fields break the contract."""
+    if rail not in RAIL_NAMES:
+        raise MessageError(f"ProfileScan.rail: expected one of {list(RAIL_NAMES)}, got {rail!r}")
+    if not math.isfinite(position_m):
+        raise MessageError(f"ProfileScan.position_m: expected a finite number, got {position_m}")
+    if len(y) != len(z) or len(y) < 2:
+        raise MessageError(f"ProfileScan: y_m and z_m need the same length >= 2, got {len(y)} and {len(z)}")

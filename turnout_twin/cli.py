@@ -1,0 +1,142 @@
+"""`turnout-twin`: the command line (INTERFACES.md section 1).
+
+The outermost layer: it parses arguments, loads configs, calls the functional core and
+prints. With --json exactly one JSON document goes to stdout; logs and progress go to
+stderr; failures exit non-zero with a one-line error on stderr. Subcommands whose issue
+has not landed are registered (so --help documents them) but say so and exit 3.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from typing import Any
+
+EXIT_ERROR = 1
+EXIT_NOT_LANDED = 3
+
+Handler = Callable[[argparse.Namespace], Any]
+
+
+class CliError(Exception):
+    """A user-facing failure: printed as one line, exit code 1."""
+
+
+def _not_landed(issue: int, what: str) -> Handler:
+    def run(args: argparse.Namespace) -> Any:
+        print(f"turnout-twin {args.command}: not available yet: {what} lands with issue {issue}", file=sys.stderr)
+        raise SystemExit(EXIT_NOT_LANDED)
+    return run
+
+
+def _bag_info(args: argparse.Namespace) -> Any:
+    from turnout_twin.bags import bag_summary
+    return bag_summary(args.bag)
+
+
+def _add_turnout(p: argparse.ArgumentParser, required: bool = False) -> None:
+    p.add_argument("--turnout", metavar="CFG", required=required,
+                   help="turnout config: a path or a bundled name (config/turnouts/NAME.yaml)")
+
+
+def _add_json(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print exactly one JSON document to stdout")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="turnout-twin",
+        description="Digital twin of an instrumented railway turnout: ingest geophone/accelerometer "
+                    "streams and CALIPRI scans, back-calculate trackbed stiffness, forecast ballast "
+                    "settlement and crossing degradation, publish to rerun.")
+    from turnout_twin import __version__
+    parser.add_argument("--version", action="version", version=f"turnout-twin {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    def add(name: str, help_: str, handler: Handler) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_, description=help_)
+        p.set_defaults(handler=handler)
+        return p
+
+    p = add("demo", "replay the bundled demo campaign through the live node graph; writes twin.rrd, "
+            "forecast.json, report.html", _not_landed(7, "the ROS 2 node graph and the demo"))
+    p.add_argument("--out", metavar="DIR", default="out/demo", help="output directory (default out/demo)")
+
+    p = add("replay", "replay a field campaign bag through the live node graph (sim time from /clock)",
+            _not_landed(7, "the ROS 2 node graph and replay"))
+    p.add_argument("bag", metavar="BAG", help="rosbag2 directory (MCAP or sqlite3)")
+    _add_turnout(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--rate", type=float, metavar="R", help="replay at R x real time")
+    g.add_argument("--max-speed", action="store_true", help="as fast as the graph keeps up (flow-controlled)")
+    p.add_argument("--out", metavar="DIR", default="out/replay", help="output directory")
+
+    p = add("run", "run the live graph beside the sensor drivers until SIGINT/SIGTERM",
+            _not_landed(7, "the ROS 2 node graph"))
+    _add_turnout(p)
+    p.add_argument("--composed", action="store_true", help="all nodes in one process")
+
+    p = add("simulate-passage", "one vehicle-track interaction (VTI) passage over the turnout",
+            _not_landed(3, "the VTI engine"))
+    _add_turnout(p, required=True)
+    p.add_argument("--vehicle", metavar="CFG", required=True, help="vehicle config: path or bundled name")
+    p.add_argument("--speed-kmh", type=float, metavar="V", required=True, help="running speed, km/h")
+    p.add_argument("--dip-mm", type=float, metavar="D", help="V-shaped dip depth at the crossing transition, mm")
+    p.add_argument("--dip-length-m", type=float, metavar="L", help="dip length, m (total angle 4D/L)")
+    _add_json(p)
+
+    p = add("estimate-stiffness", "back-calculate per-bearer trackbed stiffness from the passages in a bag",
+            _not_landed(5, "the stiffness back-calculation"))
+    p.add_argument("bag", metavar="BAG")
+    _add_turnout(p)
+    _add_json(p)
+
+    p = add("forecast", "iterative ballast settlement and crossing degradation forecast",
+            _not_landed(6, "the damage forecast"))
+    _add_turnout(p, required=True)
+    p.add_argument("--traffic", metavar="CFG", required=True, help="traffic config: path or bundled name")
+    p.add_argument("--to-mgt", type=float, metavar="X", required=True, help="forecast horizon, MGT")
+    _add_json(p)
+
+    p = add("recalibrate", "fit the damage model parameters to measured history",
+            _not_landed(6, "the recalibration"))
+    p.add_argument("history", metavar="HISTORY", help="a bag or a folder of bags/scans")
+    _add_turnout(p)
+    _add_json(p)
+
+    p = add("make-campaign", "write a synthetic field campaign bag with known ground truth",
+            _not_landed(4, "the synthetic campaign generator"))
+    _add_turnout(p, required=True)
+    p.add_argument("--out", metavar="BAG", required=True, help="bag directory to write")
+    p.add_argument("--hours", type=float, default=1.0, metavar="H", help="campaign duration, hours")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed")
+
+    p = add("bag-info", "topics, types, counts and time span of a bag", _bag_info)
+    p.add_argument("bag", metavar="BAG")
+    _add_json(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from turnout_twin.bags import BagError
+    from turnout_twin.config.errors import ConfigError
+    try:
+        result = args.handler(args)
+    except (CliError, ConfigError, BagError, OSError) as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"turnout-twin {args.command}: error: {msg}", file=sys.stderr)
+        return EXIT_ERROR
+    if result is not None:
+        if getattr(args, "json", False):
+            json.dump(result, sys.stdout, allow_nan=False)
+            sys.stdout.write("\n")
+        else:
+            print(json.dumps(result, indent=2, allow_nan=False))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

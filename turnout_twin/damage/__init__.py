@@ -1,0 +1,1 @@
+"""damage stage (lands with its issue)."""

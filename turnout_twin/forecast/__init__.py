@@ -1,0 +1,1 @@
+"""forecast stage (lands with its issue)."""

@@ -1,0 +1,1 @@
+"""ingest stage (lands with its issue)."""

@@ -1,0 +1,1 @@
+"""stiffness stage (lands with its issue)."""

@@ -1,0 +1,1 @@
+"""viz stage (lands with its issue)."""
