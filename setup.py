@@ -31,7 +31,7 @@ setup(
     version="0.1.0",
     description="ROS 2 digital twin of an instrumented railway turnout",
     license="Apache-2.0",
-    python_requires="==3.11.*",
+    python_requires=">=3.10",
     packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*"]),
     package_data={PACKAGE: ["py.typed", "rosenv/*.xml"]},
     data_files=[

@@ -1,0 +1,141 @@
+"""Bearer sensors: geophone and accelerometer signals to displacement, and back.
+
+Functions over arrays in the manner of scipy.signal: the sampling rate is an argument,
+the last axis is time, nothing is stateful. MODELS.md section 3, seed 004 section 2.
+
+Geophone (a moving-coil velocity sensor with natural frequency f0 and damping zeta)
+output to ground velocity v:  H(s) = s^2 / (s^2 + 2 zeta w0 s + w0^2). Below f0 the
+sensitivity falls as (f/f0)^2, so the correction multiplies by 1/H, which grows as
+(f0/f)^2 towards DC; a zero-phase Butterworth high-pass (seed 004: 1.5 Hz) and a small
+Tikhonov term bound the gain so noise and drift are not blown up. Integration to
+displacement is division by j w in the same frequency-domain step.
+
+Windows are processed whole (a passage with quiet margins): the FFT treats them as
+periodic, so each window is mean-removed, cosine-tapered at its ends and zero-padded to
+at least twice its length before transforming.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal as _sig
+
+__all__ = ["geophone_response", "geophone_to_displacement", "accelerometer_to_displacement",
+           "velocity_to_geophone", "butterworth_highpass_gain", "DEFAULT_HIGHPASS_HZ"]
+
+#: seed 004 Fig. 4 caption: "filtered to remove frequencies below 1.5 Hz using a Butterworth filter"
+DEFAULT_HIGHPASS_HZ = 1.5
+DEFAULT_HIGHPASS_ORDER = 4
+#: relative Tikhonov term of the inverse sensor response (|H|^2 floor); 1e-4 limits the
+#: correction gain to 50x (at f ~ f0/7), far below what the 1.5 Hz high-pass allows anyway
+DEFAULT_REGULARISATION = 1e-4
+TAPER_FRACTION = 0.05
+
+
+def geophone_response(f_hz: np.ndarray, natural_frequency_hz: float, damping_ratio: float) -> np.ndarray:
+    """Complex response (output per unit velocity) of a 2nd-order geophone at frequencies f_hz."""
+    s = 2j * np.pi * np.asarray(f_hz, dtype=float)
+    w0 = 2 * np.pi * natural_frequency_hz
+    return s**2 / (s**2 + 2 * damping_ratio * w0 * s + w0**2)
+
+
+def butterworth_highpass_gain(f_hz: np.ndarray, cutoff_hz: float, order: int) -> np.ndarray:
+    """Zero-phase gain |H| of an analog Butterworth high-pass (1 at high f, 0 at DC)."""
+    f = np.abs(np.asarray(f_hz, dtype=float))
+    with np.errstate(divide="ignore"):
+        ratio = np.where(f > 0, cutoff_hz / np.maximum(f, 1e-300), np.inf)
+    return 1.0 / np.sqrt(1.0 + ratio ** (2 * order))
+
+
+def _prepare(x: np.ndarray) -> tuple[np.ndarray, int, int]:
+    x = np.asarray(x, dtype=float)
+    n = x.shape[-1]
+    if n < 8:
+        raise ValueError(f"signal too short: {n} samples (need at least 8)")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("signal contains NaN or inf; repair or drop the samples before correction")
+    x = x - x.mean(axis=-1, keepdims=True)
+    m = max(2, int(TAPER_FRACTION * n))
+    taper = np.ones(n)
+    ramp = 0.5 * (1 - np.cos(np.pi * np.arange(m) / m))
+    taper[:m], taper[n - m:] = ramp, ramp[::-1]
+    nfft = int(2 ** np.ceil(np.log2(2 * n)))
+    return x * taper, n, nfft
+
+
+def _apply(x: np.ndarray, fs: float, gain_fn) -> np.ndarray:
+    xt, n, nfft = _prepare(x)
+    f = np.fft.rfftfreq(nfft, d=1.0 / fs)
+    spec = np.fft.rfft(xt, n=nfft, axis=-1) * gain_fn(f)
+    return np.fft.irfft(spec, n=nfft, axis=-1)[..., :n]
+
+
+def geophone_to_displacement(v_out: np.ndarray, fs: float, *, natural_frequency_hz: float, damping_ratio: float,
+                             highpass_hz: float = DEFAULT_HIGHPASS_HZ, highpass_order: int = DEFAULT_HIGHPASS_ORDER,
+                             regularisation: float = DEFAULT_REGULARISATION) -> np.ndarray:
+    """Bearer displacement (m) from geophone output (m/s, uncorrected), last axis time.
+
+    Args:
+        v_out: geophone output as the driver publishes it (SI velocity, sensor response not corrected).
+        fs: sampling rate, Hz.
+        natural_frequency_hz, damping_ratio: the sensor (turnout config, per channel).
+        highpass_hz, highpass_order: zero-phase Butterworth high-pass removing drift (seed 004: 1.5 Hz).
+        regularisation: Tikhonov floor on |H|^2 in the inverse.
+
+    Returns:
+        Displacement, same shape as v_out, positive in the direction of positive velocity.
+
+    Raises:
+        ValueError: fewer than 8 samples, NaN/inf in the window, non-positive parameters.
+    """
+    _check_positive(fs=fs, natural_frequency_hz=natural_frequency_hz, damping_ratio=damping_ratio,
+                    highpass_hz=highpass_hz)
+
+    def gain(f: np.ndarray) -> np.ndarray:
+        h = geophone_response(f, natural_frequency_hz, damping_ratio)
+        inv = np.conj(h) / (np.abs(h) ** 2 + regularisation)
+        jw = 2j * np.pi * f
+        with np.errstate(divide="ignore", invalid="ignore"):
+            integ = np.where(f > 0, 1.0 / np.where(f > 0, jw, 1.0), 0.0)
+        return inv * integ * butterworth_highpass_gain(f, highpass_hz, highpass_order)
+
+    return _apply(v_out, fs, gain)
+
+
+def accelerometer_to_displacement(a: np.ndarray, fs: float, *, highpass_hz: float = DEFAULT_HIGHPASS_HZ,
+                                  highpass_order: int = DEFAULT_HIGHPASS_ORDER) -> np.ndarray:
+    """Bearer displacement (m) from acceleration (m/s^2) by frequency-domain double integration.
+
+    The zero-phase high-pass of order >= 2 keeps 1/w^2 bounded at low frequency (drift control).
+
+    Raises:
+        ValueError: as geophone_to_displacement; highpass_order < 2.
+    """
+    _check_positive(fs=fs, highpass_hz=highpass_hz)
+    if highpass_order < 2:
+        raise ValueError(f"highpass_order must be >= 2 for double integration, got {highpass_order}")
+
+    def gain(f: np.ndarray) -> np.ndarray:
+        w2 = (2 * np.pi * f) ** 2
+        with np.errstate(divide="ignore"):
+            integ = np.where(f > 0, -1.0 / np.where(f > 0, w2, 1.0), 0.0)
+        return integ * butterworth_highpass_gain(f, highpass_hz, highpass_order)
+
+    return _apply(a, fs, gain)
+
+
+def velocity_to_geophone(v: np.ndarray, fs: float, *, natural_frequency_hz: float, damping_ratio: float) -> np.ndarray:
+    """What a geophone outputs for true velocity v (causal, bilinear-transformed 2nd-order response).
+
+    Used to synthesise field signals; the inverse above is not its exact mirror (frequency
+    warping of the bilinear transform, ~0.1 % at 4.5 Hz and 500 Hz sampling).
+    """
+    _check_positive(fs=fs, natural_frequency_hz=natural_frequency_hz, damping_ratio=damping_ratio)
+    w0 = 2 * np.pi * natural_frequency_hz
+    b, a = _sig.bilinear([1.0, 0.0, 0.0], [1.0, 2 * damping_ratio * w0, w0**2], fs=fs)
+    return _sig.lfilter(b, a, np.asarray(v, dtype=float), axis=-1)
+
+
+def _check_positive(**values: float) -> None:
+    for name, value in values.items():
+        if not np.isfinite(value) or value <= 0:
+            raise ValueError(f"{name} must be a positive number, got {value}")
