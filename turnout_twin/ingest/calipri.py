@@ -1,0 +1,168 @@
+"""CALIPRI profile export reader (CSV) -> profile sections.
+
+Accepted layout (documented in the README, sample in tests/data/calipri/): UTF-8 text,
+one or more sections per file. Each section starts with `#` metadata lines
+`# key: value`, followed by a header row `y,z` (or `y;z`) and one row of lateral y and
+vertical z per profile point, in the unit of `# units:` (mm, the device's default, or m).
+
+    # CALIPRI profile export
+    # turnout_id: at_60e1_500_1in12
+    # rail: crossing_nose          (crossing_nose | wing_rail | stock_rail | switch_rail)
+    # position_m: 0.150            (longitudinal position from the crossing nose tip, m)
+    # measured_at: 2026-03-14T10:22:05Z   (ISO 8601; Z or an offset)
+    # units: mm
+    y,z
+    -12.00,-3.210
+    ...
+
+A new `# rail:` line after points starts the next section. Semicolon-separated files
+may use decimal commas (`-12,00;-3,210`), as European exports do. Errors name the file,
+the line and what was expected.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from turnout_twin.interfaces import RAIL_NAMES
+
+REQUIRED_KEYS = ("rail", "position_m", "measured_at")
+UNITS = {"mm": 1e-3, "m": 1.0}
+MAX_POINTS = 20_000
+
+
+class CalipriError(ValueError):
+    """A CALIPRI file that cannot be read; the message names file, line and problem."""
+
+
+@dataclass(frozen=True)
+class ProfileSection:
+    """One measured rail cross-section, SI units."""
+
+    rail: str
+    position_m: float
+    time_ns: int
+    y_m: np.ndarray
+    z_m: np.ndarray
+    turnout_id: str = ""
+    source: str = ""
+    meta: dict = field(default_factory=dict, compare=False)
+
+
+def parse_time_ns(text: str) -> int:
+    """ISO 8601 timestamp -> ns since the epoch (naive times are taken as UTC)."""
+    t = _dt.datetime.fromisoformat(text.strip().replace("Z", "+00:00"))
+    if t.tzinfo is None:
+        t = t.replace(tzinfo=_dt.timezone.utc)
+    return int(round(t.timestamp() * 1e6)) * 1000
+
+
+def format_time(ns: int) -> str:
+    return _dt.datetime.fromtimestamp(ns / 1e9, tz=_dt.timezone.utc).isoformat().replace("+00:00", "Z")
+
+
+def read_calipri_csv(path: str | Path) -> list[ProfileSection]:
+    """All sections of a CALIPRI CSV export.
+
+    Raises:
+        CalipriError: unreadable file, missing metadata key, unknown rail, bad number,
+            fewer than 2 points, non-increasing y, more than MAX_POINTS points.
+    """
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CalipriError(f"{path}: cannot read: {exc}") from exc
+    sections: list[ProfileSection] = []
+    meta: dict[str, tuple[str, int]] = {}
+    points: list[tuple[float, float]] = []
+    start_line = 1
+    delimiter = None
+
+    def close(end_line: int) -> None:
+        if not meta and not points:
+            return
+        sections.append(_build(path, start_line, end_line, meta, points))
+
+    for no, raw in enumerate(lines, start=1):
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            key, sep, value = line[1:].partition(":")
+            if not sep:
+                continue  # free-text comment
+            key = key.strip().lower()
+            if key == "rail" and points:
+                close(no - 1)
+                meta, points, start_line, delimiter = {}, [], no, None
+            meta[key] = (value.strip(), no)
+            continue
+        if delimiter is None:  # header row
+            delimiter = ";" if ";" in line else ","
+            cols = [c.strip().lower() for c in line.split(delimiter)]
+            if cols[:2] != ["y", "z"]:
+                raise CalipriError(f"{path}:{no}: expected the header row 'y{delimiter}z', got {line!r}")
+            continue
+        parts = line.split(delimiter)
+        if len(parts) < 2:
+            raise CalipriError(f"{path}:{no}: expected 2 values separated by {delimiter!r}, got {line!r}")
+        try:
+            vals = [float(p.strip().replace(",", ".") if delimiter == ";" else p.strip()) for p in parts[:2]]
+        except ValueError:
+            raise CalipriError(f"{path}:{no}: expected numbers y{delimiter}z, got {line!r}") from None
+        if not all(math.isfinite(v) for v in vals):
+            raise CalipriError(f"{path}:{no}: non-finite value in {line!r}")
+        points.append((vals[0], vals[1]))
+        if len(points) > MAX_POINTS:
+            raise CalipriError(f"{path}:{no}: section has more than {MAX_POINTS} points")
+    close(len(lines))
+    if not sections:
+        raise CalipriError(f"{path}: no profile section found")
+    return sections
+
+
+def _build(path: Path, first: int, last: int, meta: dict[str, tuple[str, int]],
+           points: list[tuple[float, float]]) -> ProfileSection:
+    where = f"{path}:{first}-{last}"
+    for key in REQUIRED_KEYS:
+        if key not in meta:
+            raise CalipriError(f"{where}: section lacks the metadata line '# {key}: ...'")
+    rail, rail_line = meta["rail"]
+    if rail not in RAIL_NAMES:
+        raise CalipriError(f"{path}:{rail_line}: rail: expected one of {list(RAIL_NAMES)}, got {rail!r}")
+    pos_text, pos_line = meta["position_m"]
+    try:
+        position = float(pos_text)
+    except ValueError:
+        raise CalipriError(f"{path}:{pos_line}: position_m: expected a number in m, got {pos_text!r}") from None
+    time_text, time_line = meta["measured_at"]
+    try:
+        time_ns = parse_time_ns(time_text)
+    except ValueError:
+        raise CalipriError(f"{path}:{time_line}: measured_at: expected an ISO 8601 time, got {time_text!r}") from None
+    unit_text, unit_line = meta.get("units", ("mm", first))
+    if unit_text not in UNITS:
+        raise CalipriError(f"{path}:{unit_line}: units: expected one of {sorted(UNITS)}, got {unit_text!r}")
+    if len(points) < 2:
+        raise CalipriError(f"{where}: section at {position} m has {len(points)} points (need at least 2)")
+    arr = np.asarray(points, dtype=float) * UNITS[unit_text]
+    if np.any(np.diff(arr[:, 0]) <= 0):
+        raise CalipriError(f"{where}: y must increase strictly along the profile")
+    return ProfileSection(rail=rail, position_m=position, time_ns=time_ns, y_m=arr[:, 0], z_m=arr[:, 1],
+                          turnout_id=meta.get("turnout_id", ("", 0))[0], source=where,
+                          meta={k: v for k, (v, _) in meta.items()})
+
+
+def write_calipri_csv(path: str | Path, sections: list[ProfileSection], *, header: str = "CALIPRI profile export") -> None:
+    """Write sections in the accepted layout (mm), e.g. for samples and synthetic campaigns."""
+    out = [f"# {header}"]
+    for s in sections:
+        out += [f"# turnout_id: {s.turnout_id}", f"# rail: {s.rail}", f"# position_m: {s.position_m:.4f}",
+                f"# measured_at: {format_time(s.time_ns)}", "# units: mm", "y,z"]
+        out += [f"{y * 1e3:.3f},{z * 1e3:.4f}" for y, z in zip(s.y_m, s.z_m)]
+    Path(path).write_text("\n".join(out) + "\n", encoding="utf-8")
