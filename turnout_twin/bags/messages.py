@@ -20,7 +20,7 @@ PROFILE_SCAN = f"{MSG_PACKAGE}/msg/ProfileScan"
 MAX_BLOCK_VALUES = 64 * 20_000
 
 
-class MessageError(BagError):
+class MessageError(BagError, ValueError):
     """A message violates the contract (INTERFACES.md section 2); says which field and why."""
 
 

@@ -201,3 +201,50 @@ def nominal_crossing_sections(positions_m: Sequence[float], *, geometry: Nominal
             low = lowering(rail, x) if lowering else 0.0
             out.append(g.section(rail, x, lowering_m=low, time_ns=time_ns, turnout_id=turnout_id))
     return out
+
+
+@dataclass
+class CrossingTracker:
+    """Accumulates scans into a reference series and the newest scan per section.
+
+    Scans within `series_gap_s` of the very first scan form the reference series (one
+    survey takes minutes to hours); every later scan replaces the newest one of its
+    rail and position. Before any later survey the state is the reference against itself
+    (zero change, the new crossing's trajectory).
+    """
+
+    series_gap_s: float = 6 * 3600.0
+    reference: dict = None  # type: ignore[assignment]
+    current: dict = None  # type: ignore[assignment]
+    first_ns: int | None = None
+
+    def __post_init__(self) -> None:
+        self.reference = {} if self.reference is None else self.reference
+        self.current = {} if self.current is None else self.current
+
+    def add(self, section: ProfileSection) -> bool:
+        """Add one scan; False if it was ignored (not a crossing rail, or older than what is held)."""
+        if section.rail not in CROSSING_RAILS:
+            return False
+        key = (section.rail, round(section.position_m, 6))
+        if self.first_ns is None:
+            self.first_ns = section.time_ns
+        if section.time_ns - self.first_ns <= self.series_gap_s * 1e9:
+            target = self.reference
+        else:
+            target = self.current
+        held = target.get(key)
+        if held is not None and held.time_ns > section.time_ns:
+            return False
+        target[key] = section
+        return True
+
+    def state(self) -> CrossingState | None:
+        """The geometry state, or None until both wing rail and nose have been scanned."""
+        if not self.reference:
+            return None
+        current = list(self.current.values()) or list(self.reference.values())
+        try:
+            return crossing_state(list(self.reference.values()), current)
+        except ValueError:
+            return None

@@ -1,0 +1,68 @@
+"""profile node: real rclpy messages in, CrossingGeometry out; bad scans counted, not fatal."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rosutil import spin_until
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]
+SAMPLE = Path(__file__).parent / "data" / "calipri" / "sample_crossing_new.csv"
+
+
+def _scan_msg(section):
+    from turnout_twin.nodes.convert import to_time
+    from turnout_twin_msgs.msg import ProfileScan
+
+    msg = ProfileScan(rail=section.rail, position_m=section.position_m)
+    msg.header.stamp = to_time(section.time_ns)
+    msg.header.frame_id = "at_60e1_500_1in12"
+    msg.y_m = section.y_m.astype(np.float32).tolist()
+    msg.z_m = section.z_m.astype(np.float32).tolist()
+    return msg
+
+
+def test_scans_become_crossing_geometry(ros_context, executor):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.node import Node
+    from turnout_twin.ingest.calipri import parse_time_ns, read_calipri_csv
+    from turnout_twin.ingest.crossing import nominal_crossing_sections
+    from turnout_twin.nodes.common import QOS_STATE
+    from turnout_twin.nodes.profile_node import QOS_SCANS, ProfileNode
+    from turnout_twin_msgs.msg import CrossingGeometry, ProfileScan
+
+    node = ProfileNode(context=ros_context)
+    probe = Node("probe", namespace="/turnout", context=ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    got: list[CrossingGeometry] = []
+    diags: list[DiagnosticArray] = []
+    probe.create_subscription(CrossingGeometry, "crossing/geometry", got.append, QOS_STATE)
+    probe.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    pub = probe.create_publisher(ProfileScan, "profile/scan", QOS_SCANS)
+
+    ref = read_calipri_csv(SAMPLE)
+    for s in ref:
+        pub.publish(_scan_msg(s))
+    bad = _scan_msg(ref[0])
+    bad.rail = "nose"
+    pub.publish(bad)
+    assert spin_until(executor, lambda: got and got[-1].scans_used == len(ref), 15)
+    assert got[-1].dip_depth_m == pytest.approx(1.5e-3, rel=0.03)
+    assert got[-1].max_vertical_change_m == 0.0
+
+    later = nominal_crossing_sections(sorted({s.position_m for s in ref}), time_ns=parse_time_ns("2027-03-14T10:00:00Z"),
+                                      lowering=lambda rail, x: 0.4e-3 * np.exp(-((x - 0.35) / 0.12) ** 2))
+    for s in later:
+        pub.publish(_scan_msg(s))
+    assert spin_until(executor, lambda: got and got[-1].max_vertical_change_m < -0.39e-3
+                      and got[-1].scans_used == len(later), 15)
+    last = got[-1]
+    assert last.turnout_id == "at_60e1_500_1in12"
+    assert last.max_vertical_change_m == pytest.approx(-0.4e-3, rel=0.02)
+    assert last.dip_depth_m > 1.8e-3
+    assert len(last.trajectory_x_m) == len(last.trajectory_z_m) > 100
+    assert spin_until(executor, lambda: any(kv.key == "bad_profile_scan" and kv.value == "1"
+                                            for d in diags for st in d.status for kv in st.values), 5)
