@@ -1,0 +1,342 @@
+"""Train passages from bearer sensor windows (MODELS.md section 3, seed 004 section 2.2).
+
+A window holds all channels of one train passage with quiet margins (TrainDetector cuts
+them from the stream). `analyse_passage` turns it into a Passage:
+
+1. channel screening: NaN runs, clipping and dead channels are found and reported per
+   channel; short NaN gaps are bridged, anything worse takes the channel out;
+2. sensor correction to bearer deflection (ingest.sensors; positive downwards);
+3. train speed and direction from the time shifts between channels of known position
+   (cross-correlation against a reference channel, least-squares slope of x vs lag);
+4. axles from the stacked deflection in the train's frame: every channel shifted by its
+   lag and normalised, then peaks of the curvature (a moving load makes the deflection
+   basin's curvature peak sharply under each axle, far sharper than the basin itself);
+5. vehicle identification from the axle spacings (ingest.trains), so axle loads are known;
+6. per axle and channel the peak-to-trough deflection: the peak under the axle against
+   the at-rest level in the gaps beside its bogie (seed 004: "relative position of the
+   bearer for each axle with respect to the estimated at rest bearer level (between the
+   bogies)"); axles of the repeated middle vehicles are marked clean (seed 004 uses the
+   fifth of nine coaches, start-up transients spoil the leading and trailing bogies).
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage, signal
+
+from turnout_twin.config import SensorChannel, Vehicle
+from turnout_twin.ingest import sensors
+from turnout_twin.ingest.trains import VehicleMatch, identify_vehicles
+
+#: plausible train speeds, m/s (5 km/h to 300 km/h): bounds the correlation lag search
+MIN_SPEED_M_PER_S = 1.4
+MAX_SPEED_M_PER_S = 84.0
+
+
+@dataclass(frozen=True)
+class PassageParams:
+    """Processing settings; defaults follow seed 004 and are documented per field."""
+
+    # Drift removal. Seed 004 high-passed at 1.5 Hz (Butterworth); on a passenger train at
+    # 23.4 m/s that biases the peak-to-trough deflection by ~10 % (median; up to 19 %) because
+    # the coach-periodic basin has its fundamental near 1 Hz (measured on synthetic BOEF
+    # trains, tests/test_ingest_passage.py). 0.5 Hz keeps the bias below 0.1 % and the
+    # 4.5 Hz geophone's noise gain (81x at 0.5 Hz) bounded.
+    highpass_hz: float = 0.5
+    highpass_order: int = sensors.DEFAULT_HIGHPASS_ORDER
+    max_gap_samples: int = 5            # NaN runs up to this long are bridged linearly
+    max_bad_fraction: float = 0.02      # more NaN/clipped samples than this: channel not used
+    clip_run_samples: int = 3           # this many equal consecutive extreme samples = clipping
+    axle_smoothing_m: float = 0.15      # Gaussian smoothing of the curvature, m in the train frame
+    min_axle_spacing_m: float = 1.5     # closest axles of the catalogue are > 1.8 m apart
+    axle_threshold: float = 0.25        # curvature peaks below this fraction of the median peak are not axles
+    clean_vehicles_skip: int = 2        # vehicles at each end of the train that are not "clean"
+
+
+@dataclass(frozen=True)
+class PassageWindow:
+    """Raw samples of one passage: (channels, samples) in SI (m/s or m/s^2)."""
+
+    t0_ns: int
+    sample_rate_hz: float
+    sensor_kind: str
+    channel_ids: tuple[str, ...]
+    data: np.ndarray
+
+
+@dataclass(frozen=True)
+class Passage:
+    """One analysed passage (the Passage message, SI)."""
+
+    passage_id: str
+    start_ns: int
+    end_ns: int
+    first_axle_ns: int                  # first axle over the reference channel
+    speed_m_per_s: float                # magnitude
+    speed_std_m_per_s: float
+    direction: str                      # "facing" (towards increasing x) or "trailing"
+    axle_offsets_m: np.ndarray          # (A,)
+    axle_loads_n: np.ndarray            # (A,) NaN where the vehicle is unknown
+    axle_clean: np.ndarray              # (A,) bool
+    vehicles: tuple[VehicleMatch, ...]
+    channel_ids: tuple[str, ...]
+    channel_x_m: np.ndarray             # (C,)
+    channel_status: tuple[str, ...]     # "ok" or why not used
+    displacement_m: np.ndarray          # (C, A) peak-to-trough deflection, NaN where not measured
+    displacement_std_m: np.ndarray      # (C, A)
+    bad_samples: int
+    deflection_m: np.ndarray = field(repr=False, default=None)  # (C, N) corrected signals, for plots
+
+
+class PassageError(ValueError):
+    """A window that yields no passage (too few good channels, no axles found ...)."""
+
+
+# --- 1. screening ------------------------------------------------------------------------------
+def screen_channels(data: np.ndarray, params: PassageParams) -> tuple[np.ndarray, list[str], int]:
+    """Bridge short NaN gaps; name the channels that cannot be used. Returns (data, status, bad_samples)."""
+    out = np.array(data, dtype=float, copy=True)
+    status: list[str] = []
+    bad_total = 0
+    n = out.shape[1]
+    for c in range(out.shape[0]):
+        x = out[c]
+        bad = ~np.isfinite(x)
+        clipped = _clipped_mask(x, params.clip_run_samples)
+        n_bad = int(bad.sum() + clipped.sum())
+        bad_total += n_bad
+        if bad.all():
+            status.append("dead")
+            continue
+        if n_bad > params.max_bad_fraction * n:
+            status.append("clipped" if clipped.sum() > bad.sum() else "dropout")
+            continue
+        if bad.any():
+            runs = _run_lengths(bad)
+            if runs.max() > params.max_gap_samples:
+                status.append("dropout")
+                continue
+            idx = np.arange(n)
+            x[bad] = np.interp(idx[bad], idx[~bad], x[~bad])
+        if np.nanstd(x) == 0.0:
+            status.append("dead")
+            continue
+        status.append("ok")
+    return out, status, bad_total
+
+
+def _run_lengths(mask: np.ndarray) -> np.ndarray:
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    return ends - starts if starts.size else np.array([0])
+
+
+def _clipped_mask(x: np.ndarray, run: int) -> np.ndarray:
+    finite = np.isfinite(x)
+    if not finite.any():
+        return np.zeros_like(finite)
+    hi, lo = np.nanmax(x), np.nanmin(x)
+    mask = np.zeros(x.shape, dtype=bool)
+    for level in (hi, lo):
+        at = finite & (x == level)
+        if at.sum() >= run:
+            d = np.diff(np.concatenate([[0], at.astype(np.int8), [0]]))
+            for s, e in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)):
+                if e - s >= run:
+                    mask[s:e] = True
+    return mask
+
+
+# --- 2. correction -------------------------------------------------------------------------------
+def deflection(window: PassageWindow, channels: Sequence[SensorChannel], params: PassageParams,
+               data: np.ndarray | None = None) -> np.ndarray:
+    """Bearer deflection (m, positive down) of every channel; sensors give up-positive motion."""
+    raw = window.data if data is None else data
+    out = np.empty(raw.shape, dtype=float)
+    fs = window.sample_rate_hz
+    for c, ch in enumerate(channels):
+        if window.sensor_kind == "geophone":
+            up = sensors.geophone_to_displacement(raw[c], fs, natural_frequency_hz=ch.natural_frequency_hz,
+                                                  damping_ratio=ch.damping_ratio, highpass_hz=params.highpass_hz,
+                                                  highpass_order=params.highpass_order)
+        else:
+            up = sensors.accelerometer_to_displacement(raw[c], fs, highpass_hz=params.highpass_hz,
+                                                       highpass_order=params.highpass_order)
+        out[c] = -up
+    return out
+
+
+# --- 3. speed --------------------------------------------------------------------------------------
+def channel_lags(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int) -> np.ndarray:
+    """Time shift (s) of each channel against channel `ref` (positive: sees the train later)."""
+    n = defl.shape[1]
+    nfft = int(2 ** np.ceil(np.log2(2 * n)))
+    vel = np.gradient(defl, axis=1)  # velocity-like: sharper correlation peaks than the basin
+    vel = vel / (np.linalg.norm(vel, axis=1, keepdims=True) + 1e-30)
+    spec_ref = np.conj(np.fft.rfft(vel[ref], nfft))
+    lags = np.zeros(defl.shape[0])
+    for c in range(defl.shape[0]):
+        if c == ref:
+            continue
+        xc = np.fft.irfft(np.fft.rfft(vel[c], nfft) * spec_ref, nfft)
+        xc = np.concatenate([xc[-(n - 1):], xc[:n]])  # lags -(n-1) .. n-1
+        max_lag = int(min(n - 1, abs(x_m[c] - x_m[ref]) / MIN_SPEED_M_PER_S * fs + 2))
+        centre = n - 1
+        seg = xc[centre - max_lag: centre + max_lag + 1]
+        k = int(np.argmax(seg))
+        frac = 0.0
+        if 0 < k < len(seg) - 1:  # parabolic sub-sample refinement
+            a, b, cc = seg[k - 1], seg[k], seg[k + 1]
+            den = a - 2 * b + cc
+            frac = 0.5 * (a - cc) / den if den != 0 else 0.0
+        lags[c] = (k - max_lag + frac) / fs
+    return lags
+
+
+def estimate_speed(lags: np.ndarray, x_m: np.ndarray) -> tuple[float, float]:
+    """Signed speed (m/s, + towards increasing x) and its standard deviation from x = x0 + v lag."""
+    if np.ptp(x_m) <= 0 or np.ptp(lags) <= 0:
+        raise PassageError("speed needs good channels at two or more bearer positions")
+    A = np.vstack([lags, np.ones_like(lags)]).T
+    coef, res, *_ = np.linalg.lstsq(A, x_m, rcond=None)
+    v = float(coef[0])
+    dof = max(1, len(x_m) - 2)
+    resid = x_m - A @ coef
+    s2 = float(resid @ resid) / dof
+    cov = s2 * np.linalg.inv(A.T @ A)
+    if not MIN_SPEED_M_PER_S <= abs(v) <= MAX_SPEED_M_PER_S:
+        raise PassageError(f"implausible train speed {abs(v) * 3.6:.1f} km/h from channel time shifts")
+    return v, float(np.sqrt(max(cov[0, 0], 0.0)))
+
+
+# --- 4. axles --------------------------------------------------------------------------------------
+def stacked_signature(defl: np.ndarray, lags: np.ndarray, fs: float) -> np.ndarray:
+    """Mean normalised deflection in the reference channel's time frame."""
+    n = defl.shape[1]
+    t = np.arange(n) / fs
+    acc = np.zeros(n)
+    for c in range(defl.shape[0]):
+        d = defl[c] / (np.max(np.abs(defl[c])) + 1e-30)
+        acc += np.interp(t + lags[c], t, d, left=0.0, right=0.0)
+    return acc / defl.shape[0]
+
+
+def detect_axles(sig: np.ndarray, fs: float, speed: float, params: PassageParams) -> np.ndarray:
+    """Sample indices of the axles in the stacked signature (reference frame)."""
+    sigma = max(1.0, params.axle_smoothing_m / speed * fs)
+    curv = -ndimage.gaussian_filter1d(sig, sigma, order=2)
+    distance = max(1, int(params.min_axle_spacing_m / speed * fs))
+    peaks, props = signal.find_peaks(curv, distance=distance, height=0.0)
+    if peaks.size == 0:
+        raise PassageError("no axle found in the passage")
+    h = props["peak_heights"]
+    keep = h >= params.axle_threshold * np.median(h[h >= 0.5 * h.max()])
+    return peaks[keep]
+
+
+# --- 6. peak-to-trough -----------------------------------------------------------------------------
+def bogie_groups(vehicles: Sequence[VehicleMatch], n_axles: int) -> list[tuple[int, int]]:
+    """(first, last) axle index of every bogie: vehicles have two bogies of two axles."""
+    groups = []
+    for v in vehicles:
+        groups += [(v.first_axle, v.first_axle + 1), (v.first_axle + 2, v.first_axle + 3)]
+    covered = {i for g in groups for i in range(g[0], g[1] + 1)}
+    groups += [(i, i) for i in range(n_axles) if i not in covered]  # unmatched axles stand alone
+    return sorted(groups)
+
+
+def peak_to_trough(defl_c: np.ndarray, axle_idx: np.ndarray, groups: list[tuple[int, int]], fs: float,
+                   speed: float, noise_std: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per axle: peak deflection under it minus the at-rest level beside its bogie."""
+    n = defl_c.size
+    out = np.full(axle_idx.size, np.nan)
+    std = np.full(axle_idx.size, np.nan)
+    margin = int(1.0 / speed * fs)  # 1 m either side for the peak: basin flat-topped there
+    lead = int(6.0 / speed * fs)    # before the first / after the last bogie, 6 m of track
+    for g, (a0, a1) in enumerate(groups):
+        i0, i1 = int(axle_idx[a0]), int(axle_idx[a1])
+        prev_end = int(axle_idx[groups[g - 1][1]]) if g > 0 else max(0, i0 - lead)
+        next_start = int(axle_idx[groups[g + 1][0]]) if g + 1 < len(groups) else min(n - 1, i1 + lead)
+        gaps = []
+        for lo, hi in ((prev_end, i0), (i1, next_start)):
+            if hi - lo > 4:
+                mid_lo, mid_hi = lo + (hi - lo) // 4, hi - (hi - lo) // 4  # the middle half of the gap
+                gaps.append(float(np.min(defl_c[mid_lo:mid_hi + 1])))
+        if not gaps:
+            continue
+        rest = min(gaps)
+        for a in range(a0, a1 + 1):
+            i = int(axle_idx[a])
+            lo, hi = max(0, i - margin), min(n, i + margin + 1)
+            out[a] = float(np.max(defl_c[lo:hi])) - rest
+            std[a] = np.sqrt(2.0) * noise_std
+    return out, std
+
+
+# --- all together ----------------------------------------------------------------------------------
+def analyse_passage(window: PassageWindow, channels: Mapping[str, SensorChannel], channel_x_m: Mapping[str, float],
+                    catalogue: Mapping[str, Vehicle], *, turnout_id: str = "",
+                    params: PassageParams | None = None) -> Passage:
+    """Analyse one passage window.
+
+    Args:
+        window: raw samples of all channels.
+        channels: sensor description per channel id (turnout config).
+        channel_x_m: bearer position per channel id.
+        catalogue: vehicles to identify the train's vehicles from.
+
+    Raises:
+        PassageError: fewer than two good channels at distinct positions, implausible
+            speed, no axles. Unknown channel ids are marked "unknown_channel", not fatal.
+    """
+    p = params or PassageParams()
+    fs = window.sample_rate_hz
+    ids = list(window.channel_ids)
+    data, status, bad_samples = screen_channels(window.data, p)
+    for c, cid in enumerate(ids):
+        if cid not in channels or cid not in channel_x_m:
+            status[c] = "unknown_channel"
+    good = [c for c, s in enumerate(status) if s == "ok"]
+    x_all = np.array([channel_x_m.get(cid, np.nan) for cid in ids])
+    if len(good) < 2 or np.ptp(x_all[good]) <= 0:
+        raise PassageError(f"passage at {window.t0_ns} ns: need good channels at two bearer positions, "
+                           f"have {[ids[c] for c in good]} (status {dict(zip(ids, status))})")
+    defl = np.full(data.shape, np.nan)
+    defl[good] = deflection(window, [channels[ids[c]] for c in good], p, data[good])
+    xg = x_all[good]
+    ref_local = int(np.argsort(xg)[len(xg) // 2])
+    lags = channel_lags(defl[good], xg, fs, ref_local)
+    v_signed, v_std = estimate_speed(lags, xg)
+    speed = abs(v_signed)
+    sig = stacked_signature(defl[good], lags, fs)
+    axle_idx = detect_axles(sig, fs, speed, p)
+    offsets = (axle_idx - axle_idx[0]) / fs * speed
+    vehicles = tuple(identify_vehicles(offsets, catalogue))
+    loads = np.full(offsets.size, np.nan)
+    for vm in vehicles:
+        if vm.name in catalogue:
+            loads[vm.first_axle:vm.first_axle + 4] = catalogue[vm.name].static_axle_load_n
+    clean = np.zeros(offsets.size, dtype=bool)
+    known = [vm for vm in vehicles if vm.name != "unknown"]
+    middle = known[p.clean_vehicles_skip: len(known) - p.clean_vehicles_skip] if len(known) > 2 * p.clean_vehicles_skip else known
+    for vm in middle:
+        clean[vm.first_axle:vm.first_axle + 4] = True
+    groups = bogie_groups(vehicles, offsets.size)
+    ptp = np.full((len(ids), offsets.size), np.nan)
+    ptp_std = np.full_like(ptp, np.nan)
+    quiet = max(1, int(0.5 * fs))
+    for k, c in enumerate(good):
+        shift = lags[k] * fs
+        idx_c = np.clip(np.round(axle_idx + shift).astype(int), 0, defl.shape[1] - 1)
+        noise = float(np.std(np.diff(defl[c, :quiet]))) / np.sqrt(2.0)
+        ptp[c], ptp_std[c] = peak_to_trough(defl[c], idx_c, groups, fs, speed, noise)
+    first_axle_ns = window.t0_ns + int(round(axle_idx[0] / fs * 1e9))
+    end_ns = window.t0_ns + int(round(window.data.shape[1] / fs * 1e9))
+    return Passage(passage_id=f"{turnout_id or 'turnout'}-{first_axle_ns}", start_ns=window.t0_ns, end_ns=end_ns,
+                   first_axle_ns=first_axle_ns, speed_m_per_s=speed, speed_std_m_per_s=v_std,
+                   direction="facing" if v_signed > 0 else "trailing", axle_offsets_m=offsets, axle_loads_n=loads,
+                   axle_clean=clean, vehicles=vehicles, channel_ids=tuple(ids), channel_x_m=x_all,
+                   channel_status=tuple(status), displacement_m=ptp, displacement_std_m=ptp_std,
+                   bad_samples=bad_samples, deflection_m=defl)
