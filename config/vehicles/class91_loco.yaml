@@ -1,0 +1,28 @@
+# British Rail Class 91 electric locomotive, the locomotive of the seed 004 site's trains
+# ("a Class 91 locomotive hauling nine Mark IV coaches and a Driving Van Trailer",
+# seed 004 section 2.2). Seed 004 gives no Class 91 data: every value is an engineering
+# estimate (published ~82 t service mass, i.e. about 20.5 t per axle; body-mounted
+# traction motors, so moderate bogie and wheelset masses).
+name: class91_loco
+description: "Class 91 locomotive, about 20.5 t axle load; engineering estimates"
+source: "engineering estimates (seed 004 section 2.2 names the vehicle only)"
+car_body:
+  mass_kg: 63200               # = 82000 - 2 * 5000 - 4 * 2200
+  pitch_inertia_kg_m2: 1.98e+6  # estimate: m L^2 / 12 with L = 19.4 m
+bogie:
+  mass_kg: 5000                # estimate
+  pitch_inertia_kg_m2: 4700    # estimate: m w^2 / 12 with frame length ~ wheelbase, rounded
+  wheelbase_m: 3.35            # estimate
+bogie_centres_m: 10.5          # estimate
+wheelset:
+  mass_kg: 2200                # estimate (with brake discs, motors body-mounted)
+  wheel_radius_m: 0.5          # estimate: 1000 mm wheel
+primary:
+  stiffness_kn_per_m: 1600     # estimate
+  damping_kns_per_m: 15        # estimate
+secondary:
+  stiffness_kn_per_m: 910      # estimate: body bounce ~1.2 Hz, 63200 * (2 pi 1.2)^2 / 4
+  damping_kns_per_m: 40        # estimate
+length_m: 19.4                 # estimate: length over buffers
+first_axle_m: 2.78             # = (19.4 - 10.5 - 3.35) / 2, rounded
+static_axle_load_kn: 201.1     # 20.5 t * 9.81 (estimate, brief: ~20.5 t)
