@@ -334,7 +334,7 @@ def analyse_passage(window: PassageWindow, channels: Mapping[str, SensorChannel]
         ptp[c], ptp_std[c] = peak_to_trough(defl[c], idx_c, groups, fs, speed, noise)
     first_axle_ns = window.t0_ns + int(round(axle_idx[0] / fs * 1e9))
     end_ns = window.t0_ns + int(round(window.data.shape[1] / fs * 1e9))
-    return Passage(passage_id=f"{turnout_id or 'turnout'}-{first_axle_ns}", start_ns=window.t0_ns, end_ns=end_ns,
+    return Passage(passage_id=f"{turnout_id or 'turnout'}-{window.sensor_kind}-{first_axle_ns}", start_ns=window.t0_ns, end_ns=end_ns,
                    first_axle_ns=first_axle_ns, speed_m_per_s=speed, speed_std_m_per_s=v_std,
                    direction="facing" if v_signed > 0 else "trailing", axle_offsets_m=offsets, axle_loads_n=loads,
                    axle_clean=clean, vehicles=vehicles, channel_ids=tuple(ids), channel_x_m=x_all,

@@ -1,0 +1,190 @@
+"""Continuous sensor streams -> passage windows (train start/end detection).
+
+Blocks (SensorBlock contents) from one or several loggers are placed on one sample
+grid per sensor kind by their time stamps, so loggers with different channel sets and
+small clock offsets assemble into one (channels x samples) picture. Train presence is
+decided per 0.1 s frame: a channel is active when its frame RMS exceeds `threshold`
+times its own quiet-time noise floor (median of its inactive frames); a train is present
+while at least `min_active_channels` are active. A passage window runs from `pre_s`
+before the first active frame to `post_s` after the last, once `hangover_s` of quiet
+confirm the train has gone.
+
+Bad blocks raise StreamError (the caller counts and reports them) and leave the stream
+as it was: time going backwards, a duplicate stamp, a sample-rate change, a block
+inconsistent in itself. Gaps up to `max_gap_s` stay NaN (the passage screening bridges
+or rejects them per channel); a longer gap ends any open window.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from turnout_twin.ingest.passage import PassageWindow
+
+
+class StreamError(ValueError):
+    """A block that cannot be placed in the stream; says which and why."""
+
+
+@dataclass(frozen=True)
+class DetectorParams:
+    frame_s: float = 0.1
+    threshold: float = 6.0            # x the channel's quiet RMS
+    min_active_channels: int = 2
+    pre_s: float = 3.0                # quiet kept before the train (filter settling)
+    post_s: float = 3.0
+    hangover_s: float = 2.0           # quiet needed to declare the train gone
+    max_window_s: float = 240.0       # longest passage kept (a 400 m train at 10 km/h needs 150 s)
+    max_gap_s: float = 1.0
+    noise_frames: int = 600           # quiet frames behind the noise floor estimate (60 s)
+
+
+class SensorStream:
+    """Stream assembler and train detector for one sensor kind ("geophone" or "accelerometer")."""
+
+    def __init__(self, kind: str, params: DetectorParams | None = None) -> None:
+        self.kind = kind
+        self.p = params or DetectorParams()
+        self.fs: float | None = None
+        self.origin_ns: int | None = None
+        self.channels: list[str] = []
+        self._row: dict[str, int] = {}
+        self._buf = np.full((0, 0), np.nan)
+        self._buf_start = 0                      # global sample index of column 0
+        self._written: dict[str, int] = {}       # per channel: global index after its last sample
+        self._stamps: dict[str, int] = {}        # per channel: last block stamp
+        self._frame = 0                          # next frame to evaluate
+        self._floors: dict[str, deque] = {}
+        self._train_start: int | None = None     # first active frame of the open train
+        self._last_active: int | None = None
+        self.windows_emitted = 0
+
+    # -- placing blocks ------------------------------------------------------------------------
+    def add_block(self, t0_ns: int, fs: float, channel_ids: list[str], data: np.ndarray) -> list[PassageWindow]:
+        """Place a block; return the passage windows completed by it.
+
+        Raises:
+            StreamError: (and the stream is unchanged) on a sample-rate change, a stamp at or
+                before a channel's previous block, or data not (len(channel_ids), N).
+        """
+        data = np.asarray(data, dtype=float)
+        if data.ndim != 2 or data.shape[0] != len(channel_ids) or data.shape[1] == 0:
+            raise StreamError(f"block at {t0_ns} ns: data shape {data.shape} does not match {len(channel_ids)} channels")
+        if len(set(channel_ids)) != len(channel_ids):
+            raise StreamError(f"block at {t0_ns} ns: repeated channel ids {channel_ids}")
+        if self.fs is None:
+            self.fs, self.origin_ns = float(fs), int(t0_ns)
+        elif abs(fs - self.fs) > 1e-9 * self.fs:
+            raise StreamError(f"block at {t0_ns} ns: sample rate {fs} Hz differs from the stream's {self.fs} Hz")
+        for cid in channel_ids:
+            last = self._stamps.get(cid)
+            if last is not None and t0_ns <= last:
+                what = "duplicate stamp" if t0_ns == last else "time went backwards"
+                raise StreamError(f"block at {t0_ns} ns, channel {cid}: {what} (previous block at {last} ns)")
+        start = int(round((t0_ns - self.origin_ns) * self.fs / 1e9))
+        end = start + data.shape[1]
+        for cid in channel_ids:
+            if start < self._written.get(cid, -1):
+                raise StreamError(f"block at {t0_ns} ns, channel {cid}: overlaps the previous block")
+        if start < self._buf_start:
+            raise StreamError(f"block at {t0_ns} ns: older than the buffered stream")
+        out: list[PassageWindow] = []
+        gap_s = max((start - self._written[c]) / self.fs for c in channel_ids if c in self._written) \
+            if any(c in self._written for c in channel_ids) else 0.0
+        if gap_s > self.p.max_gap_s and self._train_start is not None:
+            out += self._close_train(forced=True)
+        self._ensure(channel_ids, end)
+        for k, cid in enumerate(channel_ids):
+            self._buf[self._row[cid], start - self._buf_start:end - self._buf_start] = data[k]
+            self._written[cid] = end
+            self._stamps[cid] = int(t0_ns)
+        out += self._detect()
+        return out
+
+    def flush(self) -> list[PassageWindow]:
+        """End of stream: close an open train with whatever data there is."""
+        out = self._detect()
+        if self._train_start is not None:
+            out += self._close_train(forced=True)
+        return out
+
+    def _ensure(self, channel_ids: list[str], end: int) -> None:
+        for cid in channel_ids:
+            if cid not in self._row:
+                self._row[cid] = len(self.channels)
+                self.channels.append(cid)
+                self._floors[cid] = deque(maxlen=self.p.noise_frames)
+                self._buf = np.vstack([self._buf, np.full((1, self._buf.shape[1]), np.nan)])
+        need = end - self._buf_start
+        if need > self._buf.shape[1]:
+            grow = max(need, int(self._buf.shape[1] * 1.5) + int(10 * self.fs))
+            extra = np.full((self._buf.shape[0], grow - self._buf.shape[1]), np.nan)
+            self._buf = np.hstack([self._buf, extra])
+
+    # -- detection -----------------------------------------------------------------------------
+    def _frame_len(self) -> int:
+        return max(1, int(round(self.p.frame_s * self.fs)))
+
+    def _detect(self) -> list[PassageWindow]:
+        out: list[PassageWindow] = []
+        F = self._frame_len()
+        newest = max(self._written.values())
+        # a frame is evaluated once the newest data is a second past it (a slow logger may lag)
+        lag = int(self.fs)
+        while (self._frame + 1) * F + lag <= newest:
+            lo = self._frame * F - self._buf_start
+            seg = self._buf[:, lo:lo + F]
+            with np.errstate(invalid="ignore"):
+                finite = np.isfinite(seg).sum(axis=1) >= F // 2
+                rms = np.where(finite, np.sqrt(np.nanmean(np.where(np.isfinite(seg), seg, np.nan) ** 2, axis=1)
+                                               if seg.size else 0.0), np.nan)
+            active = 0
+            for r, cid in enumerate(self.channels):
+                if not finite[r]:
+                    continue
+                hist = self._floors[cid]
+                floor = float(np.median(hist)) if len(hist) >= 10 else None
+                is_active = floor is not None and rms[r] > self.p.threshold * max(floor, 1e-15)
+                active += bool(is_active)
+                if not is_active and (self._train_start is None):
+                    hist.append(float(rms[r]))
+            if active >= self.p.min_active_channels:
+                if self._train_start is None:
+                    self._train_start = self._frame
+                self._last_active = self._frame
+            self._frame += 1
+            if self._train_start is not None:
+                quiet = (self._frame - 1 - self._last_active) * F / self.fs
+                post_ready = (self._frame * F - (self._last_active + 1) * F) / self.fs >= self.p.post_s
+                too_long = (self._frame - self._train_start) * F / self.fs > self.p.max_window_s
+                if (quiet >= self.p.hangover_s and post_ready) or too_long:
+                    out += self._close_train(forced=too_long)
+            self._trim()
+        return out
+
+    def _close_train(self, forced: bool) -> list[PassageWindow]:
+        F = self._frame_len()
+        lo = max(self._buf_start, self._train_start * F - int(self.p.pre_s * self.fs))
+        hi = min(max(self._written.values()), (self._last_active + 1) * F + int(self.p.post_s * self.fs))
+        self._train_start = self._last_active = None
+        if hi - lo < int(self.fs):
+            return []
+        block = self._buf[:, lo - self._buf_start:hi - self._buf_start]
+        rows = [r for r in range(block.shape[0]) if np.isfinite(block[r]).any()]
+        self.windows_emitted += 1
+        return [PassageWindow(t0_ns=self.origin_ns + int(round(lo / self.fs * 1e9)), sample_rate_hz=self.fs,
+                              sensor_kind=self.kind, channel_ids=tuple(self.channels[r] for r in rows),
+                              data=block[rows].copy())]
+
+    def _trim(self) -> None:
+        """Drop buffered samples no window can need any more."""
+        F = self._frame_len()
+        keep_from = self._frame * F - int((self.p.pre_s + self.p.hangover_s + 2 * self.p.frame_s) * self.fs)
+        if self._train_start is not None:
+            keep_from = min(keep_from, self._train_start * F - int(self.p.pre_s * self.fs))
+        drop = keep_from - self._buf_start
+        if drop > int(5 * self.fs):
+            self._buf = self._buf[:, drop:]
+            self._buf_start += drop
