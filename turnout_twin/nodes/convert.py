@@ -8,6 +8,7 @@ from turnout_twin_msgs.msg import CrossingGeometry, ProfileScan
 from turnout_twin.bags.messages import check_profile_fields, stamp_ns
 from turnout_twin.ingest.calipri import ProfileSection
 from turnout_twin.ingest.crossing import CrossingState
+from turnout_twin.ingest.passage import Passage
 
 
 def to_time(ns: int) -> Time:
@@ -50,3 +51,57 @@ def crossing_geometry(state: CrossingState, *, turnout_id: str, traffic_mgt: flo
     msg.dip_length_m = float(state.dip_length_m)
     msg.transition_position_m = float(state.transition_position_m)
     return msg
+
+
+def passage_msg(p: Passage, *, turnout_id: str):
+    """Core Passage -> turnout_twin_msgs/Passage (channel-major displacement arrays)."""
+    from turnout_twin_msgs.msg import Passage as PassageMsg
+
+    msg = PassageMsg()
+    msg.header.stamp = to_time(p.first_axle_ns)
+    msg.header.frame_id = turnout_id
+    msg.passage_id = p.passage_id
+    msg.start_time = to_time(p.start_ns)
+    msg.end_time = to_time(p.end_ns)
+    msg.direction = p.direction
+    msg.speed_m_per_s = float(p.speed_m_per_s)
+    msg.speed_std_m_per_s = float(p.speed_std_m_per_s)
+    msg.axle_count = int(p.axle_offsets_m.size)
+    msg.axle_offsets_m = p.axle_offsets_m.astype(float).tolist()
+    msg.axle_loads_n = p.axle_loads_n.astype(float).tolist()
+    msg.axle_clean = [bool(b) for b in p.axle_clean]
+    msg.vehicle_types = [v.name for v in p.vehicles]
+    msg.vehicle_first_axle = [int(v.first_axle) for v in p.vehicles]
+    msg.vehicle_match_score = [float(v.score) for v in p.vehicles]
+    msg.channel_ids = list(p.channel_ids)
+    msg.channel_x_m = np.nan_to_num(p.channel_x_m.astype(float), nan=-1.0).tolist()
+    msg.channel_status = list(p.channel_status)
+    msg.displacement_m = p.displacement_m.astype(np.float32).ravel().tolist()
+    msg.displacement_std_m = p.displacement_std_m.astype(np.float32).ravel().tolist()
+    msg.bad_samples = int(p.bad_samples)
+    return msg
+
+
+def passage_arrays(msg) -> dict:
+    """turnout_twin_msgs/Passage -> numpy arrays, checking the array lengths.
+
+    Raises:
+        ValueError: array lengths inconsistent with axle_count / channel_ids.
+    """
+    A, C = int(msg.axle_count), len(msg.channel_ids)
+    def arr(name, dtype=float):
+        return np.asarray(getattr(msg, name), dtype=dtype)
+    out = {"axle_offsets_m": arr("axle_offsets_m"), "axle_loads_n": arr("axle_loads_n"),
+           "axle_clean": arr("axle_clean", bool), "channel_x_m": arr("channel_x_m"),
+           "displacement_m": arr("displacement_m", np.float32).astype(float),
+           "displacement_std_m": arr("displacement_std_m", np.float32).astype(float)}
+    for key in ("axle_offsets_m", "axle_loads_n", "axle_clean"):
+        if out[key].size != A:
+            raise ValueError(f"Passage {msg.passage_id}: {key} has {out[key].size} values, axle_count is {A}")
+    if out["channel_x_m"].size != C or len(msg.channel_status) != C:
+        raise ValueError(f"Passage {msg.passage_id}: channel arrays do not match {C} channel_ids")
+    for key in ("displacement_m", "displacement_std_m"):
+        if out[key].size != C * A:
+            raise ValueError(f"Passage {msg.passage_id}: {key} has {out[key].size} values, expected {C} x {A}")
+        out[key] = out[key].reshape(C, A)
+    return out

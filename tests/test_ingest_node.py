@@ -1,0 +1,75 @@
+"""ingest node: real SensorBlock messages in, a Passage out; a bad block is counted, not fatal."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rosutil import spin_until
+from synthetic_trains import boef_passage
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
+FS = 500.0
+
+
+def test_blocks_to_passage(ros_context, executor):
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.ingest.trains import train_layout
+    from turnout_twin.nodes.common import QOS_PASSAGES, QOS_SENSOR_REPLAY
+    from turnout_twin.nodes.convert import passage_arrays, to_time
+    from turnout_twin.nodes.ingest_node import IngestNode
+    from turnout_twin_msgs.msg import Passage, SensorBlock
+
+    t = load_turnout("uk_56e1_1in13_usp")
+    tr = load_traffic("uk_mixed")
+    layout = train_layout(tr.trains[0].consist, tr.vehicles)
+    chans = list(t.channels)
+    x_of = {c.id: float(t.bearer_x_m[c.bearer_index]) for c in chans}
+    raw, true, idx = boef_passage(layout, chans, x_of, speed=23.4, seed=3)
+    rng = np.random.default_rng(0)
+    stream = np.hstack([rng.normal(0, 2e-5, (len(chans), int(10 * FS))), raw, rng.normal(0, 2e-5, (len(chans), int(8 * FS)))])
+
+    node = IngestNode(context=ros_context, parameter_overrides=[Parameter("sensor_qos", value="replay"),
+                                                               Parameter("turnout", value="uk_56e1_1in13_usp")])
+    probe = Node("probe", namespace="/turnout", context=ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    got: list[Passage] = []
+    probe.create_subscription(Passage, "passages", got.append, QOS_PASSAGES)
+    pub = probe.create_publisher(SensorBlock, "geophone/raw", QOS_SENSOR_REPLAY)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 10)
+
+    t0 = 1_750_000_000 * 10**9
+    n = int(0.5 * FS)
+    sent = 0
+    for k in range(0, stream.shape[1] - n, n):
+        msg = SensorBlock(sensor_kind="geophone", channel_ids=[c.id for c in chans], sample_rate_hz=FS,
+                          samples_per_channel=n)
+        msg.header.stamp = to_time(t0 + int(k / FS * 1e9))
+        msg.header.frame_id = t.name
+        msg.data = stream[:, k:k + n].astype(np.float32).ravel().tolist()
+        pub.publish(msg)
+        sent += 1
+        if k == 10 * n:  # a broken block: wrong length
+            bad = SensorBlock(sensor_kind="geophone", channel_ids=["B001-cess"], sample_rate_hz=FS, samples_per_channel=9)
+            bad.data = [0.0] * 4
+            pub.publish(bad)
+        executor.spin_once(timeout_sec=0)
+    assert spin_until(executor, lambda: node.counters["blocks_received"] == sent + 1, 30)
+    assert spin_until(executor, lambda: len(got) == 1, 20), node.counters
+    p = got[0]
+    assert p.direction == "facing" and p.speed_m_per_s == pytest.approx(23.4, rel=0.01)
+    assert p.axle_count == 44 and p.vehicle_types[:2] == ["class91_loco", "mark4_coach"]
+    arrays = passage_arrays(p)
+    assert arrays["displacement_m"].shape == (len(chans), 44)
+    clean = arrays["axle_clean"]
+    # middle-coach deflections agree with the exact truth of the synthetic basins
+    from turnout_twin.ingest.passage import bogie_groups, peak_to_trough
+    from turnout_twin.ingest.trains import VehicleMatch
+    groups = bogie_groups([VehicleMatch(n_, int(f), 1.0) for n_, f in zip(p.vehicle_types, p.vehicle_first_axle)], 44)
+    truth = np.array([peak_to_trough(true[c], idx[c], groups, FS, 23.4, 0.0)[0] for c in range(len(chans))])
+    err = np.abs(arrays["displacement_m"][:, clean] / truth[:, clean] - 1)
+    assert np.median(err) < 0.01
+    assert node.counters["bad_sensor_block"] == 1
+    assert p.passage_id.startswith("uk_56e1_1in13_usp-geophone-")

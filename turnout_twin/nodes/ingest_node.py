@@ -1,0 +1,95 @@
+"""ingest node: SensorBlock streams -> Passage (MODELS.md section 3).
+
+Adapter over turnout_twin.ingest: one SensorStream per sensor kind cuts passage windows,
+analyse_passage turns each into a Passage. Bad blocks and windows that yield no passage
+are counted on /diagnostics and logged; the stream goes on.
+"""
+from __future__ import annotations
+
+import sys
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from turnout_twin_msgs.msg import Passage as PassageMsg
+from turnout_twin_msgs.msg import SensorBlock
+
+from turnout_twin.bags.messages import MessageError, sensor_block_array, stamp_ns
+from turnout_twin.config import bundled_names, load_turnout, load_vehicle
+from turnout_twin.ingest.passage import PassageError, PassageParams, analyse_passage
+from turnout_twin.ingest.stream import DetectorParams, SensorStream, StreamError
+from turnout_twin.interfaces import ACCELEROMETER_RAW, GEOPHONE_RAW, PASSAGES
+from turnout_twin.nodes.common import QOS_PASSAGES, TwinNode, run_node, sensor_qos
+from turnout_twin.nodes.convert import passage_msg
+
+
+class IngestNode(TwinNode):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("ingest", **kwargs)
+        turnout = self.param("turnout", "uk_56e1_1in13_usp", "turnout config: bundled name or path (config/turnouts)")
+        vehicles = self.param("vehicles", list(bundled_names("vehicles")),
+                              "vehicle catalogue for axle-signature matching (config/vehicles names or paths)")
+        qos_mode = self.param("sensor_qos", "live", "raw topic QoS: live (best effort) or replay (reliable)",
+                              choices=("live", "replay"))
+        highpass = self.param("highpass_hz", PassageParams.highpass_hz,
+                              "drift high-pass of the displacement, Hz (seed 004 used 1.5; see ingest/passage.py)",
+                              min_value=0.05, max_value=5.0)
+        threshold = self.param("detection_threshold", DetectorParams.threshold,
+                               "train present when frame RMS exceeds this multiple of the quiet RMS, -",
+                               min_value=1.5, max_value=100.0)
+        self.turnout = load_turnout(turnout)
+        self.catalogue = {name: load_vehicle(name) for name in vehicles}
+        self.channels = {c.id: c for c in self.turnout.channels}
+        self.x_of = {c.id: float(self.turnout.bearer_x_m[c.bearer_index]) for c in self.turnout.channels}
+        self.params = PassageParams(highpass_hz=highpass)
+        dparams = DetectorParams(threshold=threshold)
+        self.streams = {"geophone": SensorStream("geophone", dparams), "accelerometer": SensorStream("accelerometer", dparams)}
+        self.pub = self.create_publisher(PassageMsg, PASSAGES, QOS_PASSAGES)
+        qos = sensor_qos(qos_mode)
+        self.create_subscription(SensorBlock, GEOPHONE_RAW, lambda m: self.on_block(m, "geophone"), qos)
+        self.create_subscription(SensorBlock, ACCELEROMETER_RAW, lambda m: self.on_block(m, "accelerometer"), qos)
+        self.last_stamp_ns = 0
+
+    def on_block(self, msg: SensorBlock, topic_kind: str) -> None:
+        self.count("blocks_received")
+        try:
+            data = sensor_block_array(msg)
+            if msg.sensor_kind != topic_kind:
+                raise MessageError(f"sensor_kind {msg.sensor_kind!r} on the {topic_kind} topic")
+            unknown = [c for c in msg.channel_ids if c not in self.channels]
+            if unknown:
+                self.count("samples_unknown_channel", len(unknown) * data.shape[1])
+            windows = self.streams[topic_kind].add_block(stamp_ns(msg.header.stamp), msg.sample_rate_hz,
+                                                         list(msg.channel_ids), data)
+        except (MessageError, StreamError) as exc:
+            self.report_bad_input("sensor_block", exc)
+            return
+        self.last_stamp_ns = stamp_ns(msg.header.stamp)
+        for w in windows:
+            self.process(w)
+
+    def process(self, window) -> None:
+        try:
+            p = analyse_passage(window, self.channels, self.x_of, self.catalogue, turnout_id=self.turnout.name,
+                                params=self.params)
+        except PassageError as exc:
+            self.report_bad_input("passage_window", exc)
+            return
+        self.pub.publish(passage_msg(p, turnout_id=self.turnout.name))
+        self.count("passages_published")
+        bad = sum(s != "ok" for s in p.channel_status)
+        level = DiagnosticStatus.OK if bad == 0 else DiagnosticStatus.WARN
+        self.set_status(level, f"last passage {p.passage_id}: {p.speed_m_per_s * 3.6:.1f} km/h, "
+                               f"{p.axle_offsets_m.size} axles, {bad} channels not used")
+
+    def flush(self) -> None:
+        """End of a replay: analyse any open train."""
+        for s in self.streams.values():
+            for w in s.flush():
+                self.process(w)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(IngestNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
