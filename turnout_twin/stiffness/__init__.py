@@ -1,1 +1,1 @@
-"""stiffness stage (lands with its issue)."""
+"""Trackbed stiffness: BOEF first estimate, calibration, Kalman tracking (MODELS.md section 5)."""

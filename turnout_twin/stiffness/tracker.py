@@ -1,0 +1,179 @@
+"""Kalman tracking of trackbed stiffness, passage by passage (MODELS.md section 5, step 3).
+
+State: ln k per bearer end (2 n values, [bearer, side] flattened), so stiffness stays
+positive and its uncertainty is relative. Process model: random walk, variance
+`q_per_passage` added per passage (optionally correlated along the track over
+`correlation_length_m`, the trackbed's own spatial memory). Measurement: ln of the
+per-channel peak-to-trough deflections of one passage; in log-log form the model is close
+to linear (deflection ~ k^-(3/4 .. 1)), which keeps the extended Kalman filter honest.
+The filter is filterpy's ExtendedKalmanFilter (Joseph-form update).
+
+Bearer ends without a channel are never measured directly: they keep their prior
+mean, their variance grows by q per passage, and they learn only what the rail's coupling
+to measured neighbours tells them. Passages are idempotent by id: an id seen before is
+not fused again (restarts, replays).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+MeasurementModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]  # ln k -> (ln d_pred (m,), H (m, 2n))
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    prior_log_std: float = 0.7            # ln units: a factor 2 either way at 1 sigma
+    q_per_passage: float = 0.03 ** 2      # random-walk variance of ln k per passage
+    correlation_length_m: float = 0.0     # 0: bearer ends wander independently
+    change_sigmas: float = 3.0            # flag: shift beyond this many sigma ...
+    change_min_ratio: float = 1.25        # ... and by more than this factor
+    void_ratio: float = 0.4               # void suspected below this fraction of the neighbours' median
+    void_neighbours: int = 4              # bearers either side in that median
+    measurement_floor: float = 0.01       # minimum ln-deflection std (model error, 1 %)
+
+
+@dataclass
+class StiffnessTracker:
+    """Filter state for one turnout; save/restore through to_dict/from_dict."""
+
+    bearer_ids: tuple[str, ...]
+    x_m: np.ndarray                       # (n,)
+    prior_k_n_per_m: np.ndarray           # (n, 2)
+    settings: TrackerSettings = field(default_factory=TrackerSettings)
+    observed: np.ndarray | None = None    # (n, 2) bool: ever measured
+    passages: list[str] = field(default_factory=list)
+    last_error_pct: float = float("nan")
+
+    def __post_init__(self) -> None:
+        n = len(self.bearer_ids)
+        self.x_m = np.asarray(self.x_m, float)
+        self.prior_k_n_per_m = np.asarray(self.prior_k_n_per_m, float).reshape(n, 2)
+        self._ekf = ExtendedKalmanFilter(dim_x=2 * n, dim_z=1)
+        self._ekf.x = np.log(self.prior_k_n_per_m).ravel()
+        self._corr = self._correlation(self.settings.correlation_length_m)
+        self._ekf.P = self.settings.prior_log_std ** 2 * self._corr
+        self._ekf.F = np.eye(2 * n)
+        self._ekf.Q = self.settings.q_per_passage * self._corr
+        self.observed = np.zeros((n, 2), bool) if self.observed is None else np.asarray(self.observed, bool)
+        self._reference = self._ekf.x.copy()
+        self._reference_var = np.diag(self._ekf.P).copy()
+
+    def _correlation(self, length: float) -> np.ndarray:
+        n = len(self.bearer_ids)
+        if length <= 0:
+            return np.eye(2 * n)
+        x = np.repeat(self.x_m, 2)
+        side = np.tile([0, 1], n)
+        c = np.exp(-np.abs(x[:, None] - x[None, :]) / length)
+        return c * (side[:, None] == side[None, :])
+
+    # --- state ----------------------------------------------------------------------------------
+    @property
+    def log_k(self) -> np.ndarray:
+        return self._ekf.x.reshape(-1, 2)
+
+    @property
+    def log_std(self) -> np.ndarray:
+        return np.sqrt(np.diag(self._ekf.P)).reshape(-1, 2)
+
+    @property
+    def stiffness_n_per_m(self) -> np.ndarray:
+        """exp(mean ln k): the median of the log-normal posterior."""
+        return np.exp(self.log_k)
+
+    @property
+    def stiffness_std_n_per_m(self) -> np.ndarray:
+        """Standard deviation of the log-normal posterior."""
+        m, s = self.log_k, self.log_std
+        return np.sqrt((np.exp(s**2) - 1.0) * np.exp(2 * m + s**2))
+
+    @property
+    def covariance(self) -> np.ndarray:
+        return self._ekf.P.copy()
+
+    # --- filter ---------------------------------------------------------------------------------
+    def update(self, passage_id: str, log_deflection: np.ndarray, log_std: np.ndarray, model: MeasurementModel,
+               observed_ends: Sequence[tuple[int, int]] = ()) -> bool:
+        """Fuse one passage. Returns False (and changes nothing) if its id was fused before.
+
+        Args:
+            log_deflection: (m,) ln of measured peak-to-trough deflections.
+            log_std: (m,) their standard deviations (ln units); floored at settings.measurement_floor.
+            model: ln k -> (predicted ln deflections (m,), Jacobian (m, 2n)).
+            observed_ends: (bearer index, side index) measured by this passage.
+        """
+        if passage_id in self.passages:
+            return False
+        z = np.asarray(log_deflection, float)
+        if z.size == 0:
+            return False
+        self._ekf.predict()
+        cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+        def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            key = x.tobytes()
+            if key not in cache:
+                cache.clear()
+                cache[key] = model(x)
+            return cache[key]
+
+        r = np.maximum(np.asarray(log_std, float), self.settings.measurement_floor) ** 2
+        self._ekf.update(z, HJacobian=lambda x: evaluate(x)[1], Hx=lambda x: evaluate(x)[0], R=np.diag(r))
+        for b, s in observed_ends:
+            self.observed[b, s] = True
+        pred, _ = model(self._ekf.x)
+        self.last_error_pct = float(100 * np.mean(np.abs(np.exp(z - pred) - 1)))
+        self.passages.append(passage_id)
+        return True
+
+    def skip_passage(self) -> None:
+        """A passage that measured nothing usable still lets time pass (uncertainty grows)."""
+        self._ekf.predict()
+
+    # --- flags ----------------------------------------------------------------------------------
+    def change_flags(self) -> np.ndarray:
+        """(n, 2) bool: ln k moved significantly since the last clear_flags()."""
+        s = self.settings
+        d = self._ekf.x - self._reference
+        sig = np.sqrt(np.diag(self._ekf.P) + self._reference_var)
+        return ((np.abs(d) > s.change_sigmas * sig) & (np.abs(d) > np.log(s.change_min_ratio))).reshape(-1, 2)
+
+    def clear_flags(self) -> None:
+        self._reference = self._ekf.x.copy()
+        self._reference_var = np.diag(self._ekf.P).copy()
+
+    def void_flags(self) -> np.ndarray:
+        """(n, 2) bool: an observed end far softer than its observed neighbours (hanging bearer)."""
+        s = self.settings
+        k = self.stiffness_n_per_m
+        out = np.zeros(k.shape, bool)
+        for side in (0, 1):
+            obs = np.flatnonzero(self.observed[:, side])
+            for i in obs:
+                nb = [j for j in obs if j != i and abs(j - i) <= s.void_neighbours]
+                if len(nb) >= 2:
+                    out[i, side] = k[i, side] < s.void_ratio * np.median(k[nb, side])
+        return out
+
+    # --- persistence ----------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"bearer_ids": list(self.bearer_ids), "x_m": self.x_m.tolist(),
+                "prior_k_n_per_m": self.prior_k_n_per_m.tolist(), "settings": self.settings.__dict__,
+                "observed": self.observed.tolist(), "passages": list(self.passages),
+                "last_error_pct": self.last_error_pct, "x": self._ekf.x.tolist(), "P": self._ekf.P.tolist(),
+                "reference": self._reference.tolist(), "reference_var": self._reference_var.tolist()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> StiffnessTracker:
+        t = cls(tuple(d["bearer_ids"]), np.asarray(d["x_m"]), np.asarray(d["prior_k_n_per_m"]),
+                TrackerSettings(**d["settings"]), np.asarray(d["observed"], bool), list(d["passages"]),
+                float(d["last_error_pct"]))
+        t._ekf.x = np.asarray(d["x"], float)
+        t._ekf.P = np.asarray(d["P"], float)
+        t._reference = np.asarray(d["reference"], float)
+        t._reference_var = np.asarray(d["reference_var"], float)
+        return t
