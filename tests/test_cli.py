@@ -12,7 +12,7 @@ from turnout_twin.cli import EXIT_NOT_LANDED, build_parser
 
 CLI = [str(Path(sys.executable).with_name("turnout-twin"))]
 SUBCOMMANDS = ["demo", "replay", "run", "simulate-passage", "estimate-stiffness", "forecast", "recalibrate",
-               "make-campaign", "bag-info"]
+               "make-campaign", "bag-info", "validate-config"]
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
@@ -57,3 +57,17 @@ def test_bag_info_json_and_one_line_error(tmp_path):
     res = run("bag-info", str(tmp_path / "missing"), "--json")
     assert res.returncode == 1 and res.stdout == ""
     assert len(res.stderr.strip().splitlines()) == 1 and "missing" in res.stderr
+
+
+def test_validate_config_good_and_bad(tmp_path):
+    res = run("validate-config", "turnout", "plain_60e1", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout) == {"kind": "turnout", "name": "plain_60e1", "valid": True, "bearers": 100,
+                                      "channels": 200, "crossing_nose_x_m": None}
+    from turnout_twin.config import config_path
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(config_path("turnouts", "plain_60e1").read_text().replace("stiffness_kn_per_mm: 60", "stiffness_kn_per_mm: -60", 1))
+    res = run("validate-config", "turnout", str(bad), "--json")
+    assert res.returncode == 1 and res.stdout == ""
+    line = res.stderr.strip()
+    assert len(line.splitlines()) == 1 and "bad.yaml" in line and "stiffness_kn_per_mm" in line

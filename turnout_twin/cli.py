@@ -35,6 +35,21 @@ def _bag_info(args: argparse.Namespace) -> Any:
     return bag_summary(args.bag)
 
 
+def _validate_config(args: argparse.Namespace) -> Any:
+    from turnout_twin.config import load_traffic, load_turnout, load_vehicle
+    loader = {"turnout": load_turnout, "vehicle": load_vehicle, "traffic": load_traffic}[args.kind]
+    obj = loader(args.config)
+    summary: dict[str, Any] = {"kind": args.kind, "name": obj.name, "valid": True}
+    if args.kind == "turnout":
+        summary.update(bearers=len(obj.bearer_ids), channels=len(obj.channels),
+                       crossing_nose_x_m=None if obj.crossing is None else obj.crossing.nose_x_m)
+    elif args.kind == "vehicle":
+        summary.update(static_axle_load_kn=obj.static_axle_load_n / 1e3, total_mass_kg=obj.total_mass_kg)
+    else:
+        summary.update(trains=len(obj.trains), mgt_per_year=obj.mgt_per_year)
+    return summary
+
+
 def _add_turnout(p: argparse.ArgumentParser, required: bool = False) -> None:
     p.add_argument("--turnout", metavar="CFG", required=required,
                    help="turnout config: a path or a bundled name (config/turnouts/NAME.yaml)")
@@ -111,6 +126,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="BAG", required=True, help="bag directory to write")
     p.add_argument("--hours", type=float, default=1.0, metavar="H", help="campaign duration, hours")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed")
+
+    p = add("validate-config", "load and validate a config file; one line naming file, key and problem if bad",
+            _validate_config)
+    p.add_argument("kind", choices=("turnout", "vehicle", "traffic"))
+    p.add_argument("config", metavar="CFG", help="a path or a bundled name")
+    _add_json(p)
 
     p = add("bag-info", "topics, types, counts and time span of a bag", _bag_info)
     p.add_argument("bag", metavar="BAG")
