@@ -1,0 +1,198 @@
+"""Symmetric banded matrices: storage, Cholesky, solves and products (numba).
+
+Storage is the lower band: ``A[i, d] = K[i, i - d]`` for ``d = 0..b`` (``b`` the
+half-bandwidth), zero where ``i - d < 0``. The track matrices have b of 6 to 8
+with the node ordering of :mod:`turnout_twin.vti.track`, so a factorisation costs
+O(n b^2) and a solve O(n b): both are cheap enough to redo per static call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def band_cholesky(a: np.ndarray) -> np.ndarray:
+    """Cholesky factor L (same lower-band storage) of an SPD banded matrix.
+
+    Returns an array whose column 0 holds 1/L[i, i] (so solves multiply) and
+    columns 1..b the off-diagonal band of L. Raises ValueError if not SPD.
+    """
+    n, bp1 = a.shape
+    b = bp1 - 1
+    low = np.zeros_like(a)
+    diag = np.zeros(n)
+    for j in range(n):
+        s = a[j, 0]
+        k0 = max(0, j - b)
+        for k in range(k0, j):
+            v = low[j, j - k]
+            s -= v * v
+        if s <= 0.0:
+            raise ValueError("matrix not positive definite")
+        d = np.sqrt(s)
+        diag[j] = d
+        inv = 1.0 / d
+        for i in range(j + 1, min(n, j + b + 1)):
+            s = a[i, i - j]
+            k0 = max(0, i - b)
+            for k in range(k0, j):
+                s -= low[i, i - k] * low[j, j - k]
+            low[i, i - j] = s * inv
+    for j in range(n):
+        low[j, 0] = 1.0 / diag[j]
+    return low
+
+
+@njit(cache=True)
+def band_solve_inplace(low: np.ndarray, x: np.ndarray) -> None:
+    """Solve (L L^T) y = x in place with the factor of :func:`band_cholesky`."""
+    n, bp1 = low.shape
+    b = bp1 - 1
+    for i in range(n):
+        s = x[i]
+        for k in range(max(0, i - b), i):
+            s -= low[i, i - k] * x[k]
+        x[i] = s * low[i, 0]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, min(n, i + b + 1)):
+            s -= low[k, k - i] * x[k]
+        x[i] = s * low[i, 0]
+
+
+@njit(cache=True)
+def _solve_many(low: np.ndarray, up: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    n, m = rhs.shape
+    out = np.empty((n, m))
+    col = np.empty(n)
+    for j in range(m):
+        for i in range(n):
+            col[i] = rhs[i, j]
+        band_solve_fast(low, up, col)
+        for i in range(n):
+            out[i, j] = col[i]
+    return out
+
+
+def band_solve_many(low: np.ndarray, rhs: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
+    """Solve for every column of ``rhs`` (n, m); returns a new (n, m) array.
+    ``up`` (from :func:`band_upper`) enables the fast half-bandwidth-6 sweep."""
+    rhs = np.ascontiguousarray(rhs, dtype=np.float64)
+    if low.shape[1] != 7:
+        return _solve_many_generic(low, rhs)
+    return _solve_many(low, band_upper(low) if up is None else up, rhs)
+
+
+@njit(cache=True)
+def _solve_many_generic(low: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    n, m = rhs.shape
+    out = np.empty((n, m))
+    col = np.empty(n)
+    for j in range(m):
+        for i in range(n):
+            col[i] = rhs[i, j]
+        band_solve_inplace(low, col)
+        for i in range(n):
+            out[i, j] = col[i]
+    return out
+
+
+@njit(cache=True)
+def band_matvec(a: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
+    """y = K x for the symmetric banded K stored as the lower band ``a``."""
+    n, bp1 = a.shape
+    b = bp1 - 1
+    for i in range(n):
+        y[i] = a[i, 0] * x[i]
+    for i in range(n):
+        xi = x[i]
+        acc = 0.0
+        for d in range(1, min(b, i) + 1):
+            v = a[i, d]
+            acc += v * x[i - d]
+            y[i - d] += v * xi
+        y[i] += acc
+
+
+def band_from_dense(k: np.ndarray, b: int) -> np.ndarray:
+    """Lower-band storage of a dense symmetric matrix (tests and reference code)."""
+    n = k.shape[0]
+    a = np.zeros((n, b + 1))
+    for d in range(b + 1):
+        a[d:, d] = np.diagonal(k, -d)
+    return a
+
+
+def band_to_dense(a: np.ndarray) -> np.ndarray:
+    """Dense symmetric matrix of a lower-band array (tests and reference code)."""
+    n, bp1 = a.shape
+    k = np.zeros((n, n))
+    for d in range(bp1):
+        idx = np.arange(d, n)
+        k[idx, idx - d] = a[d:, d]
+        k[idx - d, idx] = a[d:, d]
+    return k
+
+
+def band_upper(low: np.ndarray) -> np.ndarray:
+    """Row layout of L^T for the backward sweep: ``U[i, d] = L[i + d, i]``, U[i, 0] = 1/L[i, i]."""
+    n, bp1 = low.shape
+    up = np.zeros_like(low)
+    up[:, 0] = low[:, 0]
+    for d in range(1, bp1):
+        up[: n - d, d] = low[d:, d]
+    return up
+
+
+@njit(cache=True)
+def band_solve6(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
+    """In-place solve for half-bandwidth 6 with the last six unknowns held in
+    registers: about 4x faster than the generic loop (the sweep is latency-bound)."""
+    n = x.size
+    x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
+    for i in range(n):
+        s = x[i] - low[i, 6] * x6 - low[i, 5] * x5 - low[i, 4] * x4 - low[i, 3] * x3 - low[i, 2] * x2
+        s -= low[i, 1] * x1
+        xn = s * low[i, 0]
+        x[i] = xn
+        x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+    x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
+    for i in range(n - 1, -1, -1):
+        s = x[i] - up[i, 6] * x6 - up[i, 5] * x5 - up[i, 4] * x4 - up[i, 3] * x3 - up[i, 2] * x2
+        s -= up[i, 1] * x1
+        xn = s * up[i, 0]
+        x[i] = xn
+        x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+
+
+@njit(cache=True)
+def band_solve_fast(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
+    """Solve in place, using :func:`band_solve6` when the half-bandwidth is 6."""
+    if low.shape[1] == 7:
+        band_solve6(low, up, x)
+    else:
+        band_solve_inplace(low, x)
+
+
+def band_full(a: np.ndarray) -> np.ndarray:
+    """Full-row band storage (n, 2b+1), ``F[i, b + d] = K[i, i + d]``, for fast products."""
+    n, bp1 = a.shape
+    b = bp1 - 1
+    f = np.zeros((n, 2 * b + 1))
+    for d in range(bp1):
+        f[d:, b - d] = a[d:, d]          # K[i, i-d]
+        f[: n - d, b + d] = a[d:, d]     # K[i, i+d] = K[i+d, i]
+    return f
+
+
+@njit(cache=True)
+def band_full_matvec(f: np.ndarray, xp: np.ndarray, y: np.ndarray) -> None:
+    """y = K x with ``f`` from :func:`band_full` and x padded by b zeros on both sides."""
+    n, w = f.shape
+    for i in range(n):
+        s = 0.0
+        for d in range(w):
+            s += f[i, d] * xp[i + d]
+        y[i] = s

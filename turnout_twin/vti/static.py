@@ -1,0 +1,300 @@
+"""Static (quasi-static) solve of the track under given wheel loads, and its
+sensitivity to the trackbed stiffness per bearer end.
+
+Used thousands of times by the stiffness calibration, so: one banded assembly
+(:class:`TrackModel`), a banded Cholesky (O(n b^2), about as cheap as two
+solves at b = 6, so refactorising after an active-set change is cheaper than a
+Woodbury update with more than a couple of columns), and the bilinear trackbed
+iterated as an active set (closed/open per bearer end) until it is stable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .banded import band_cholesky, band_solve_many, band_upper
+from .errors import SolverError
+from .track import SIDES, TrackModel, shape_functions
+
+MAX_ACTIVE_SET_ITERATIONS = 50
+
+
+@dataclass(frozen=True)
+class StaticResult:
+    """Static response. Displacements positive downwards, m; one load case, or
+    a leading case axis when several were solved at once."""
+
+    bearer_displacement_m: np.ndarray   # (n, 2) or (cases, n, 2)  [cess, 6ft]
+    rail_displacement_m: np.ndarray     # (2, nn) or (cases, 2, nn) at rail nodes
+    rail_x_m: np.ndarray                # (nn,)
+    trackbed_force_n: np.ndarray        # (n, 2) or (cases, n, 2), load-induced (self weight excluded)
+    closed: np.ndarray                  # (n, 2) bool or (cases, n, 2)
+    iterations: int
+
+
+@dataclass(frozen=True)
+class StaticSensitivity:
+    """d(bearer-end displacement)/d(ln trackbed stiffness) for one load case."""
+
+    bearer_displacement_m: np.ndarray   # (n, 2)
+    jacobian: np.ndarray                # (n, 2, n, 2): [i, s, j, r] = d z_{i,s} / d ln k_{j,r}
+
+
+def _as_track(track: Any, elements_per_bay: int = 4) -> TrackModel:
+    return track if isinstance(track, TrackModel) else TrackModel.from_turnout(track, elements_per_bay=elements_per_bay)
+
+
+def load_vector(track: TrackModel, wheel_x: np.ndarray, wheel_side: np.ndarray,
+                wheel_load: np.ndarray) -> np.ndarray:
+    """Consistent nodal load vector (N,) of point loads on the rails (down positive)."""
+    dofs, vals = contact_interpolation(track, wheel_x, wheel_side)
+    f = np.zeros(track.n_dof)
+    np.add.at(f, dofs.ravel(), (vals * np.asarray(wheel_load, float)[:, None]).ravel())
+    return f
+
+
+def contact_interpolation(track: TrackModel, x: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """DOFs (m, 4) and interpolation weights (m, 4) of rail points (x, side)."""
+    x = np.atleast_1d(np.asarray(x, float))
+    side = np.atleast_1d(np.asarray(side, np.int64))
+    e, xi = track.locate(x)
+    le = track.elem_len[e]
+    phi = track.elem_phi[e, side]
+    vals = shape_functions(xi, le, phi)
+    dofs = np.stack([track.dof_w[side, e], track.dof_th[side, e],
+                     track.dof_w[side, e + 1], track.dof_th[side, e + 1]], axis=1)
+    return dofs, vals
+
+
+def _closed_from(track: TrackModel, z: np.ndarray, tb_k: np.ndarray) -> np.ndarray:
+    """Bilinear trackbed state: an end bears when k (z - g) + preload > 0."""
+    return tb_k * (z - track.gap) + track.preload > 0.0
+
+
+def _factor(track: TrackModel, closed: np.ndarray, tb_k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cached banded Cholesky (L, L^T rows) of the static K for an active set."""
+    key = ("static", closed.tobytes(), tb_k.tobytes())
+    cache = track._cache
+    fac = cache.get(key)
+    if fac is None:
+        try:
+            low = band_cholesky(track.stiffness_band(closed, tb_k))
+        except ValueError as exc:  # all ends of a region open: a mechanism
+            raise SolverError(f"{track.name}: static stiffness singular (too many open bearer ends)") from exc
+        fac = (low, band_upper(low))
+        if len(cache) > 16:
+            cache.clear()
+        cache[key] = fac
+    return fac
+
+
+def _solve(fac: tuple[np.ndarray, np.ndarray], rhs: np.ndarray) -> np.ndarray:
+    return band_solve_many(fac[0], rhs, fac[1])
+
+
+def _rhs_support(track: TrackModel, closed: np.ndarray, tb_k: np.ndarray) -> np.ndarray:
+    """Load from the bilinear trackbed beyond the closed-spring term: +k g on a
+    closed end with a gap, +preload (self weight no longer balanced) on an open one."""
+    f = np.zeros(track.n_dof)
+    extra = np.where(closed, tb_k * track.gap, track.preload)
+    f[track.dof_b.ravel()] = extra.ravel()
+    return f
+
+
+def solve_static_loads(track: TrackModel, f_ext: np.ndarray, tb_k: np.ndarray,
+                       closed0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """Static displacement under nodal loads ``f_ext`` (N, m) with the bilinear
+    trackbed iterated per column. Returns (u (N, m), closed (m, n, 2), iterations)."""
+    f_ext = np.asarray(f_ext, float)
+    m = f_ext.shape[1]
+    u = np.zeros_like(f_ext)
+    closed_all = np.zeros((m,) + track.gap.shape, bool)
+    ref = closed0 if closed0 is not None else track.gap <= 0.0
+    # all load cases at once on the reference factor; only the cases whose
+    # trackbed state differs from it are iterated one by one
+    low = _factor(track, ref, tb_k)
+    u[:] = _solve(low, f_ext + _rhs_support(track, ref, tb_k)[:, None])
+    it_max = 1
+    for c in range(m):
+        closed = _closed_from(track, u[track.dof_b, c], tb_k)
+        if np.array_equal(closed, ref):
+            closed_all[c] = ref
+            continue
+        for it in range(MAX_ACTIVE_SET_ITERATIONS):
+            low = _factor(track, closed, tb_k)
+            rhs = f_ext[:, c] + _rhs_support(track, closed, tb_k)
+            uc = _solve(low, rhs[:, None])[:, 0]
+            new = _closed_from(track, uc[track.dof_b], tb_k)
+            if np.array_equal(new, closed):
+                break
+            closed = new
+        else:
+            raise SolverError(f"{track.name}: bilinear trackbed active set did not settle "
+                              f"in {MAX_ACTIVE_SET_ITERATIONS} iterations")
+        it_max = max(it_max, it + 2)
+        u[:, c] = uc
+        closed_all[c] = closed
+    return u, closed_all, it_max
+
+
+def static_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray,
+                    wheel_side: np.ndarray | None = None, *,
+                    trackbed_stiffness_n_per_m: np.ndarray | None = None,
+                    elements_per_bay: int = 4) -> StaticResult:
+    """Static response of the track to point wheel loads.
+
+    Args:
+        track: a :class:`TrackModel` (reuse it across calls: the factorisation is
+            cached on it) or a turnout config object.
+        wheel_x_m: (w,) wheel positions along the track, or (cases, w).
+        wheel_load_n: (w,) or (cases, w) vertical wheel loads, N (down positive).
+        wheel_side: (w,) 0 = cess, 1 = 6ft, or names; default alternating
+            cess/6ft (axle = two wheels at the same x).
+        trackbed_stiffness_n_per_m: (n, 2) override of the trackbed stiffness.
+    """
+    tm = _as_track(track, elements_per_bay)
+    x = np.asarray(wheel_x_m, float)
+    p = np.asarray(wheel_load_n, float)
+    single = x.ndim == 1
+    x2 = np.atleast_2d(x)
+    p2 = np.broadcast_to(np.atleast_2d(p), x2.shape)
+    side = _sides(wheel_side, x2.shape[1])
+    tb_k = tm.tb_k if trackbed_stiffness_n_per_m is None else np.broadcast_to(
+        np.asarray(trackbed_stiffness_n_per_m, float), tm.tb_k.shape).copy()
+    nc, nw = x2.shape
+    dofs, vals = contact_interpolation(tm, x2.ravel(), np.tile(side, nc))
+    f = np.zeros((tm.n_dof, nc))
+    cols = np.repeat(np.arange(nc), nw)[:, None].repeat(4, axis=1)
+    np.add.at(f, (dofs, cols), vals * p2.reshape(-1, 1))
+    u, closed, its = solve_static_loads(tm, f, tb_k)
+    zb = np.moveaxis(u[tm.dof_b], 2, 0)                   # (cases, n, 2)
+    rail = np.moveaxis(u[tm.dof_w], 2, 0)                 # (cases, 2, nn)
+    force = np.where(closed, tb_k * (zb - tm.gap), -tm.preload)
+    if single:
+        zb, rail, force, closed = zb[0], rail[0], force[0], closed[0]
+    return StaticResult(zb, rail, tm.node_x.copy(), force, closed, its)
+
+
+def static_sensitivity(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray,
+                       wheel_side: np.ndarray | None = None, *,
+                       trackbed_stiffness_n_per_m: np.ndarray | None = None,
+                       elements_per_bay: int = 4) -> StaticSensitivity:
+    """Direct differentiation of the static solve: d z / d ln k_tb for all bearer ends.
+
+    With the active set fixed, K u = f + sum_closed k g e, so for a closed end j
+    K dz/d(ln k_j) = -k_j (z_j - g_j) e_j (an open end has zero sensitivity);
+    one solve per bearer end on the same factor (2n solves, O(n^2 b)).
+    """
+    tm = _as_track(track, elements_per_bay)
+    tb_k = tm.tb_k if trackbed_stiffness_n_per_m is None else np.broadcast_to(
+        np.asarray(trackbed_stiffness_n_per_m, float), tm.tb_k.shape).copy()
+    side = _sides(wheel_side, np.atleast_1d(wheel_x_m).size)
+    f = load_vector(tm, np.atleast_1d(wheel_x_m), side, np.atleast_1d(wheel_load_n))
+    u, closed, _ = solve_static_loads(tm, f[:, None], tb_k)
+    closed = closed[0]
+    z = u[tm.dof_b, 0]
+    low = _factor(tm, closed, tb_k)
+    nb = tm.n_bearers
+    cols = np.zeros((tm.n_dof, 2 * nb))
+    bd = tm.dof_b.ravel()
+    cols[bd, np.arange(2 * nb)] = 1.0
+    g = _solve(low, cols)[bd]                     # (2n, 2n) = K^-1 restricted to bearer DOFs
+    scale = np.where(closed, -tb_k * (z - tm.gap), 0.0).ravel()
+    jac = (g * scale[None, :]).reshape(nb, 2, nb, 2)
+    return StaticSensitivity(z, jac)
+
+
+def adjoint_gradient(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray,
+                     weights: np.ndarray, wheel_side: np.ndarray | None = None, *,
+                     trackbed_stiffness_n_per_m: np.ndarray | None = None,
+                     elements_per_bay: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient of J = sum(weights * z) over bearer ends w.r.t. ln k_tb by one adjoint solve.
+
+    For a least-squares misfit pass weights = dJ/dz. K is symmetric, so the
+    adjoint is lambda = K^-1 (weights on bearer DOFs) and
+    dJ/d ln k_j = -k_j (z_j - g_j) lambda_j on closed ends. Returns (z (n,2), grad (n,2)).
+    """
+    tm = _as_track(track, elements_per_bay)
+    tb_k = tm.tb_k if trackbed_stiffness_n_per_m is None else np.broadcast_to(
+        np.asarray(trackbed_stiffness_n_per_m, float), tm.tb_k.shape).copy()
+    side = _sides(wheel_side, np.atleast_1d(wheel_x_m).size)
+    f = load_vector(tm, np.atleast_1d(wheel_x_m), side, np.atleast_1d(wheel_load_n))
+    u, closed, _ = solve_static_loads(tm, f[:, None], tb_k)
+    closed = closed[0]
+    z = u[tm.dof_b, 0]
+    rhs = np.zeros(tm.n_dof)
+    rhs[tm.dof_b.ravel()] = np.asarray(weights, float).ravel()
+    lam = _solve(_factor(tm, closed, tb_k), rhs[:, None])[tm.dof_b, 0]
+    grad = np.where(closed, -tb_k * (z - tm.gap) * lam, 0.0)
+    return z, grad
+
+
+def _sides(wheel_side: Any, n: int) -> np.ndarray:
+    if wheel_side is None:
+        return np.arange(n, dtype=np.int64) % 2
+    out = []
+    for s in np.atleast_1d(wheel_side):
+        if isinstance(s, str):
+            out.append(SIDES.index(s))
+        else:
+            out.append(int(s))
+    if len(out) != n:
+        raise SolverError(f"wheel_side has {len(out)} entries for {n} wheels")
+    return np.asarray(out, np.int64)
+
+
+@dataclass(frozen=True)
+class StaticEnvelope:
+    """Maximum (downward) bearer-end displacement over a sequence of load positions,
+    e.g. a vehicle moved along the track (quasi-static passage), and optionally its
+    sensitivity d(max z)/d(ln k_tb) (Danskin: the derivative at the maximising case)."""
+
+    max_displacement_m: np.ndarray       # (n, 2)
+    case_index: np.ndarray               # (n, 2) which load case gives the maximum
+    jacobian: np.ndarray | None          # (n, 2, n, 2) or None
+
+
+def static_envelope(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray,
+                    wheel_side: np.ndarray | None = None, *,
+                    trackbed_stiffness_n_per_m: np.ndarray | None = None,
+                    with_sensitivity: bool = False, elements_per_bay: int = 4) -> StaticEnvelope:
+    """Quasi-static passage: the envelope of bearer-end displacement over load cases.
+
+    Args:
+        wheel_x_m: (cases, w) wheel positions per case (the vehicle at successive positions).
+        wheel_load_n: (w,) or (cases, w) wheel loads.
+        with_sensitivity: also return d(envelope)/d(ln k_tb) (the calibration's Jacobian),
+            one solve per bearer end and distinct trackbed state. Where two cases tie
+            for the maximum (e.g. the two equal axles of a symmetric bogie) the
+            envelope has a kink and this is the derivative of the case argmax picks.
+    """
+    tm = _as_track(track, elements_per_bay)
+    x2 = np.atleast_2d(np.asarray(wheel_x_m, float))
+    res = static_response(tm, x2, wheel_load_n, wheel_side, trackbed_stiffness_n_per_m=trackbed_stiffness_n_per_m)
+    z = res.bearer_displacement_m                               # (cases, n, 2)
+    idx = np.argmax(z, axis=0)
+    zmax = np.take_along_axis(z, idx[None], axis=0)[0]
+    if not with_sensitivity:
+        return StaticEnvelope(zmax, idx, None)
+    tb_k = tm.tb_k if trackbed_stiffness_n_per_m is None else np.broadcast_to(
+        np.asarray(trackbed_stiffness_n_per_m, float), tm.tb_k.shape).copy()
+    nb = tm.n_bearers
+    bd = tm.dof_b.ravel()
+    jac = np.zeros((nb, 2, nb, 2))
+    flat_idx = idx.ravel()
+    groups: dict[bytes, list[int]] = {}
+    for c in np.unique(flat_idx):
+        groups.setdefault(res.closed[c].tobytes(), []).append(int(c))
+    for cases in groups.values():
+        closed = res.closed[cases[0]]
+        cols = np.zeros((tm.n_dof, 2 * nb))
+        cols[bd, np.arange(2 * nb)] = 1.0
+        g = _solve(_factor(tm, closed, tb_k), cols)[bd]           # K^-1 on bearer DOFs (symmetric)
+        for c in cases:
+            rows = np.nonzero(flat_idx == c)[0]
+            scale = np.where(closed, -tb_k * (z[c] - tm.gap), 0.0).ravel()
+            jac.reshape(2 * nb, 2 * nb)[rows] = g[rows] * scale[None, :]
+    return StaticEnvelope(zmax, idx, jac)
