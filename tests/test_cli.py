@@ -34,6 +34,30 @@ def test_every_subcommand_has_help(name, capsys):
     assert "usage: turnout-twin " + name in capsys.readouterr().out
 
 
+def test_simulate_passage_json_contract():
+    res = run("simulate-passage", "--turnout", "plain_60e1", "--vehicle", "manchester_coach", "--speed-kmh", "100",
+              "--dip-mm", "1.5", "--dip-length-m", "0.6", "--json")
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    for key in ("speed_kmh", "peak_contact_force_kn", "peak_contact_force_lp250_kn", "static_wheel_load_kn", "bearers",
+                "max_rail_displacement_mm", "wall_time_s"):
+        assert key in doc
+    assert doc["speed_kmh"] == 100.0 and len(doc["bearers"]) == 100
+    assert set(doc["bearers"][0]) >= {"id", "x_m", "max_force_kn", "max_displacement_mm", "max_ballast_pressure_kpa"}
+    # a 1.5 mm dip at 100 km/h lifts the peak well above the static wheel load, and filtering lowers it
+    assert doc["peak_contact_force_kn"] > 1.5 * doc["static_wheel_load_kn"]
+    assert doc["peak_contact_force_lp250_kn"] <= doc["peak_contact_force_kn"]
+
+
+def test_simulate_passage_errors_are_one_line():
+    res = run("simulate-passage", "--turnout", "plain_60e1", "--vehicle", "no_such_coach", "--speed-kmh", "100", "--json")
+    assert res.returncode == 1 and res.stdout == "" and "no_such_coach" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    res = run("simulate-passage", "--turnout", "plain_60e1", "--vehicle", "manchester_coach", "--speed-kmh", "100",
+              "--dip-mm", "1.5", "--json")
+    assert res.returncode == 1 and "--dip-length-m" in res.stderr
+
+
 def test_subcommand_that_has_not_landed_says_so_and_fails():
     res = run("demo")
     assert res.returncode == EXIT_NOT_LANDED

@@ -35,6 +35,30 @@ def _bag_info(args: argparse.Namespace) -> Any:
     return bag_summary(args.bag)
 
 
+def _simulate_passage(args: argparse.Namespace) -> Any:
+    from turnout_twin.config import load_turnout, load_vehicle
+    from turnout_twin.vti import ModelError, simulate_passage
+
+    if (args.dip_mm is None) != (args.dip_length_m is None):
+        raise CliError("--dip-mm and --dip-length-m go together")
+    if args.dip_mm is not None and (args.dip_mm < 0 or args.dip_length_m <= 0):
+        raise CliError(f"--dip-mm must be >= 0 and --dip-length-m > 0, got {args.dip_mm} and {args.dip_length_m}")
+    turnout, vehicle = load_turnout(args.turnout), load_vehicle(args.vehicle)
+    dip = None if args.dip_mm is None else (args.dip_mm / 1e3, args.dip_length_m)
+    try:
+        res = simulate_passage(turnout, vehicle, args.speed_kmh, dip=dip)
+    except ModelError as exc:
+        raise CliError(str(exc)) from exc
+    out = res.to_json_dict()
+    out.update(turnout=turnout.name, vehicle=vehicle.name)
+    if not args.json:
+        print(f"{vehicle.name} over {turnout.name} at {args.speed_kmh:g} km/h: peak Q "
+              f"{out['peak_contact_force_kn']:.1f} kN raw, {out['peak_contact_force_lp250_kn']:.1f} kN at 250 Hz "
+              f"(static {out['static_wheel_load_kn']:.1f} kN); {out['steps']} steps in {out['wall_time_s']:.2f} s",
+              file=sys.stderr)
+    return out
+
+
 def _validate_config(args: argparse.Namespace) -> Any:
     from turnout_twin.config import load_traffic, load_turnout, load_vehicle
     loader = {"turnout": load_turnout, "vehicle": load_vehicle, "traffic": load_traffic}[args.kind]
@@ -92,8 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_turnout(p)
     p.add_argument("--composed", action="store_true", help="all nodes in one process")
 
-    p = add("simulate-passage", "one vehicle-track interaction (VTI) passage over the turnout",
-            _not_landed(3, "the VTI engine"))
+    p = add("simulate-passage", "one vehicle-track interaction (VTI) passage of a bogie over the turnout",
+            _simulate_passage)
     _add_turnout(p, required=True)
     p.add_argument("--vehicle", metavar="CFG", required=True, help="vehicle config: path or bundled name")
     p.add_argument("--speed-kmh", type=float, metavar="V", required=True, help="running speed, km/h")
