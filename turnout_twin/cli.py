@@ -59,6 +59,29 @@ def _simulate_passage(args: argparse.Namespace) -> Any:
     return out
 
 
+def _make_campaign(args: argparse.Namespace) -> Any:
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.ingest.campaign import CampaignSettings, StiffnessChange, make_campaign
+
+    turnout, traffic = load_turnout(args.turnout), load_traffic(args.traffic)
+    if args.hours <= 0:
+        raise CliError(f"--hours must be > 0, got {args.hours}")
+    try:
+        change = StiffnessChange.parse(args.change) if args.change else None
+        if change is not None:
+            turnout.bearer_index(change.bearer_id)
+        settings = CampaignSettings(hours=args.hours, seed=args.seed, trains=args.trains, change=change,
+                                    dead_channels=tuple(args.dead_channel or ()), storage=args.storage,
+                                    sample_rate_hz=args.sample_rate_hz)
+        c = make_campaign(turnout, traffic, args.out, settings, overwrite=args.overwrite)
+    except ValueError as exc:
+        raise CliError(str(exc)) from exc
+    size = sum(p.stat().st_size for p in c.bag.rglob("*") if p.is_file())
+    return {"bag": str(c.bag), "truth": str(c.bag / "truth.json"), "turnout": turnout.name, "traffic": traffic.name,
+            "passages": len(c.truth["passages"]), "messages": c.messages, "vti_runs": c.vti_runs,
+            "size_mb": round(size / 1e6, 2), "wall_time_s": round(c.wall_time_s, 2)}
+
+
 def _validate_config(args: argparse.Namespace) -> Any:
     from turnout_twin.config import load_traffic, load_turnout, load_vehicle
     loader = {"turnout": load_turnout, "vehicle": load_vehicle, "traffic": load_traffic}[args.kind]
@@ -144,12 +167,21 @@ def build_parser() -> argparse.ArgumentParser:
     _add_turnout(p)
     _add_json(p)
 
-    p = add("make-campaign", "write a synthetic field campaign bag with known ground truth",
-            _not_landed(4, "the synthetic campaign generator"))
+    p = add("make-campaign", "write a synthetic field campaign bag (VTI-simulated trains, sensor models, "
+            "CALIPRI scans) with its ground truth in BAG/truth.json", _make_campaign)
     _add_turnout(p, required=True)
     p.add_argument("--out", metavar="BAG", required=True, help="bag directory to write")
     p.add_argument("--hours", type=float, default=1.0, metavar="H", help="campaign duration, hours")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed")
+    p.add_argument("--traffic", metavar="CFG", default="uk_mixed", help="traffic mix (default uk_mixed)")
+    p.add_argument("--trains", type=int, metavar="N", help="exactly N trains (default: the traffic's rate x hours)")
+    p.add_argument("--change", metavar="BEARER:SIDE:FACTOR[:AT]",
+                   help="a bearer end's trackbed stiffness x FACTOR from fraction AT of the campaign (e.g. B045:6ft:0.5:0.5)")
+    p.add_argument("--dead-channel", action="append", metavar="ID", help="a channel that records a flat line (repeatable)")
+    p.add_argument("--sample-rate-hz", type=float, default=500.0, help="logger sample rate, Hz (seed 004: 500)")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing BAG")
+    _add_json(p)
 
     p = add("validate-config", "load and validate a config file; one line naming file, key and problem if bad",
             _validate_config)

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
 from turnout_twin.bags.errors import BagError
 from turnout_twin.bags.typestore import typestore
@@ -49,13 +49,15 @@ class BagWriter:
         storage: "mcap" (default) or "sqlite3".
         namespace: prefix of contract topic names.
         overwrite: replace an existing bag directory.
+        compress: zstd compression inside the storage (MCAP chunks); every rosbag2/MCAP
+            reader decodes it.
 
     Raises:
         BagError: unknown storage, path exists and overwrite is False.
     """
 
     def __init__(self, path: str | Path, *, storage: str = "mcap", namespace: str = DEFAULT_NAMESPACE,
-                 overwrite: bool = False) -> None:
+                 overwrite: bool = False, compress: bool = False) -> None:
         if storage not in STORAGES:
             raise BagError(f"unknown bag storage {storage!r}; expected one of {sorted(STORAGES)}")
         self.path = Path(path)
@@ -67,6 +69,8 @@ class BagWriter:
         self.namespace = namespace
         self._store = typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=STORAGES[storage])
+        if compress:
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.open()
         self._conns: dict[str, Any] = {}
         self.counts: dict[str, int] = {}

@@ -97,6 +97,38 @@ class Turnout:
             changes["void_gap_m"] = self._checked("void_gap_m", void_gap_m, positive=False)
         return dataclasses.replace(self, **changes)
 
+    def with_approach_track(self, before_m: float, after_m: float) -> "Turnout":
+        """A copy with plain approach track added before the first and after the last bearer.
+
+        The added bearers (ids ``A01``.. before, ``E01``.. after) repeat the edge bearer and
+        bay of their end (spacing, rail, pad, trackbed; no voids; no channels), so a
+        simulated vehicle can run onto and off the turnout: what seed 004's model did
+        with rigid track sections before and after the flexible one. x keeps its frame
+        (the added bearers before have negative x); channel bearer indices are shifted.
+        """
+        n = self.n_bearers
+        d0 = float(self.bearer_x_m[1] - self.bearer_x_m[0])
+        d1 = float(self.bearer_x_m[-1] - self.bearer_x_m[-2])
+        nb, na = int(np.ceil(max(0.0, before_m) / d0)), int(np.ceil(max(0.0, after_m) / d1))
+        x = np.concatenate([self.bearer_x_m[0] - d0 * np.arange(nb, 0, -1), self.bearer_x_m,
+                            self.bearer_x_m[-1] + d1 * np.arange(1, na + 1)])
+        idx = np.concatenate([np.zeros(nb, int), np.arange(n), np.full(na, n - 1)])
+        bay_idx = np.concatenate([np.zeros(nb, int), np.arange(n - 1), np.full(na, n - 2)])
+        ids = tuple(f"A{k:02d}" for k in range(nb, 0, -1)) + self.bearer_ids + tuple(f"E{k:02d}" for k in range(1, na + 1))
+        void = np.array(self.void_gap_m)[idx]
+        void[:nb] = 0.0
+        void[nb + n:] = 0.0
+        src = tuple(f"approach track: copy of {self.bearer_ids[0]}" for _ in range(nb)) + self.stiffness_source + \
+            tuple(f"approach track: copy of {self.bearer_ids[-1]}" for _ in range(na))
+        channels = tuple(dataclasses.replace(c, bearer_index=c.bearer_index + nb) for c in self.channels)
+        per_bearer = {k: _frozen(np.asarray(getattr(self, k))[idx]) for k in (
+            "bearer_mass_kg", "bearer_length_m", "bearer_width_m", "pad_stiffness_n_per_m", "pad_damping_ns_per_m",
+            "trackbed_stiffness_n_per_m", "trackbed_damping_ns_per_m")}
+        per_bay = {k: _frozen(np.asarray(getattr(self, k))[bay_idx]) for k in (
+            "bay_bending_stiffness_n_m2", "bay_mass_kg_per_m", "bay_shear_stiffness_n")}
+        return dataclasses.replace(self, bearer_ids=ids, bearer_x_m=_frozen(x), void_gap_m=_frozen(void),
+                                   stiffness_source=src, channels=channels, **per_bearer, **per_bay)
+
     def _checked(self, what: str, value: np.ndarray, *, positive: bool) -> np.ndarray:
         a = np.asarray(value, dtype=float)
         where = f"turnout {self.name}: with_trackbed: {what}"

@@ -53,6 +53,8 @@ class PassageParams:
     min_axle_spacing_m: float = 1.5     # closest axles of the catalogue are > 1.8 m apart
     axle_threshold: float = 0.25        # curvature peaks below this fraction of the median peak are not axles
     clean_vehicles_skip: int = 2        # vehicles at each end of the train that are not "clean"
+    lag_lowpass_hz: float = 10.0        # speed from the slow, quasi-static part of the basin only: the
+                                        # dynamic part near a crossing differs bearer to bearer (40 Hz: 1.3 ms lag errors)
 
 
 @dataclass(frozen=True)
@@ -107,11 +109,14 @@ def screen_channels(data: np.ndarray, params: PassageParams) -> tuple[np.ndarray
         clipped = _clipped_mask(x, params.clip_run_samples)
         n_bad = int(bad.sum() + clipped.sum())
         bad_total += n_bad
-        if bad.all():
+        if bad.all() or np.nanmax(x) == np.nanmin(x):  # no signal, or a flat line
             status.append("dead")
             continue
+        if clipped.any():  # a clipped stretch corrupts the integration of the whole window
+            status.append("clipped")
+            continue
         if n_bad > params.max_bad_fraction * n:
-            status.append("clipped" if clipped.sum() > bad.sum() else "dropout")
+            status.append("dropout")
             continue
         if bad.any():
             runs = _run_lengths(bad)
@@ -169,10 +174,13 @@ def deflection(window: PassageWindow, channels: Sequence[SensorChannel], params:
 
 
 # --- 3. speed --------------------------------------------------------------------------------------
-def channel_lags(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int) -> np.ndarray:
+def channel_lags(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int, lowpass_hz: float = 40.0) -> np.ndarray:
     """Time shift (s) of each channel against channel `ref` (positive: sees the train later)."""
     n = defl.shape[1]
     nfft = int(2 ** np.ceil(np.log2(2 * n)))
+    if lowpass_hz < 0.45 * fs:
+        sos = signal.butter(4, lowpass_hz, btype="low", fs=fs, output="sos")
+        defl = signal.sosfiltfilt(sos, defl, axis=1)
     vel = np.gradient(defl, axis=1)  # velocity-like: sharper correlation peaks than the basin
     vel = vel / (np.linalg.norm(vel, axis=1, keepdims=True) + 1e-30)
     spec_ref = np.conj(np.fft.rfft(vel[ref], nfft))
@@ -307,7 +315,7 @@ def analyse_passage(window: PassageWindow, channels: Mapping[str, SensorChannel]
     defl[good] = deflection(window, [channels[ids[c]] for c in good], p, data[good])
     xg = x_all[good]
     ref_local = int(np.argsort(xg)[len(xg) // 2])
-    lags = channel_lags(defl[good], xg, fs, ref_local)
+    lags = channel_lags(defl[good], xg, fs, ref_local, p.lag_lowpass_hz)
     v_signed, v_std = estimate_speed(lags, xg)
     speed = abs(v_signed)
     sig = stacked_signature(defl[good], lags, fs)

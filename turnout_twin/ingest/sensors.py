@@ -25,9 +25,11 @@ __all__ = ["geophone_response", "geophone_to_displacement", "accelerometer_to_di
 #: seed 004 Fig. 4 caption: "filtered to remove frequencies below 1.5 Hz using a Butterworth filter"
 DEFAULT_HIGHPASS_HZ = 1.5
 DEFAULT_HIGHPASS_ORDER = 4
-#: relative Tikhonov term of the inverse sensor response (|H|^2 floor); 1e-4 limits the
-#: correction gain to 50x (at f ~ f0/7), far below what the 1.5 Hz high-pass allows anyway
-DEFAULT_REGULARISATION = 1e-4
+#: Tikhonov term of the inverse sensor response, relative to |H|^2 at the high-pass corner:
+#: the correction is then within 0.1 % of exact down to the corner, and below it the
+#: high-pass has already taken over (an absolute floor would bite at a low corner: 1e-4
+#: is |H|^2 at 0.45 Hz for a 4.5 Hz geophone, and cost 40 % of the gain at 0.5 Hz)
+DEFAULT_REGULARISATION = 1e-3
 TAPER_FRACTION = 0.05
 
 
@@ -79,7 +81,7 @@ def geophone_to_displacement(v_out: np.ndarray, fs: float, *, natural_frequency_
         fs: sampling rate, Hz.
         natural_frequency_hz, damping_ratio: the sensor (turnout config, per channel).
         highpass_hz, highpass_order: zero-phase Butterworth high-pass removing drift (seed 004: 1.5 Hz).
-        regularisation: Tikhonov floor on |H|^2 in the inverse.
+        regularisation: Tikhonov floor on |H|^2 in the inverse, as a fraction of |H(highpass_hz)|^2.
 
     Returns:
         Displacement, same shape as v_out, positive in the direction of positive velocity.
@@ -90,9 +92,11 @@ def geophone_to_displacement(v_out: np.ndarray, fs: float, *, natural_frequency_
     _check_positive(fs=fs, natural_frequency_hz=natural_frequency_hz, damping_ratio=damping_ratio,
                     highpass_hz=highpass_hz)
 
+    eps = regularisation * float(np.abs(geophone_response(highpass_hz, natural_frequency_hz, damping_ratio)) ** 2)
+
     def gain(f: np.ndarray) -> np.ndarray:
         h = geophone_response(f, natural_frequency_hz, damping_ratio)
-        inv = np.conj(h) / (np.abs(h) ** 2 + regularisation)
+        inv = np.conj(h) / (np.abs(h) ** 2 + eps)
         jw = 2j * np.pi * f
         with np.errstate(divide="ignore", invalid="ignore"):
             integ = np.where(f > 0, 1.0 / np.where(f > 0, jw, 1.0), 0.0)

@@ -16,6 +16,7 @@ or rejects them per channel); a longer gap ends any open window.
 """
 from __future__ import annotations
 
+import warnings
 from collections import deque
 from dataclasses import dataclass
 
@@ -136,10 +137,10 @@ class SensorStream:
         while (self._frame + 1) * F + lag <= newest:
             lo = self._frame * F - self._buf_start
             seg = self._buf[:, lo:lo + F]
-            with np.errstate(invalid="ignore"):
-                finite = np.isfinite(seg).sum(axis=1) >= F // 2
-                rms = np.where(finite, np.sqrt(np.nanmean(np.where(np.isfinite(seg), seg, np.nan) ** 2, axis=1)
-                                               if seg.size else 0.0), np.nan)
+            finite = np.isfinite(seg).sum(axis=1) >= F // 2
+            with warnings.catch_warnings():  # all-NaN rows (a channel not yet seen) are expected
+                warnings.simplefilter("ignore", RuntimeWarning)
+                rms = np.where(finite, np.sqrt(np.nanmean(seg ** 2, axis=1)), np.nan)
             active = 0
             for r, cid in enumerate(self.channels):
                 if not finite[r]:
