@@ -58,6 +58,19 @@ def test_simulate_passage_errors_are_one_line():
     assert res.returncode == 1 and "--dip-length-m" in res.stderr
 
 
+def test_forecast_json_contract():
+    res = run("forecast", "--turnout", "at_60e1_500_1in12", "--traffic", "er20_vienna", "--to-mgt", "2", "--samples", "1",
+              "--json")
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)
+    for key in ("mgt", "bearers", "crossing_geometry_change_mm", "peak_contact_force_kn", "steps", "wall_time_s"):
+        assert key in doc
+    assert doc["mgt"][0] == 0.0 and doc["mgt"][-1] == pytest.approx(2.0)
+    assert len(doc["crossing_geometry_change_mm"]) == len(doc["mgt"]) == len(doc["peak_contact_force_kn"])
+    assert all(len(b["settlement_mm"]) == len(doc["mgt"]) for b in doc["bearers"])
+    assert doc["crossing_geometry_change_mm"][-1] > doc["crossing_geometry_change_mm"][0]
+
+
 def test_subcommand_that_has_not_landed_says_so_and_fails():
     res = run("demo")
     assert res.returncode == EXIT_NOT_LANDED

@@ -30,6 +30,14 @@ def _not_landed(issue: int, what: str) -> Handler:
     return run
 
 
+def _lazy(module: str, func: str) -> Handler:
+    """A handler imported on use, so `--help` stays fast and light."""
+    def run(args: argparse.Namespace) -> Any:
+        import importlib
+        return getattr(importlib.import_module(module), func)(args)
+    return run
+
+
 def _bag_info(args: argparse.Namespace) -> Any:
     from turnout_twin.bags import bag_summary
     return bag_summary(args.bag)
@@ -155,16 +163,21 @@ def build_parser() -> argparse.ArgumentParser:
     _add_json(p)
 
     p = add("forecast", "iterative ballast settlement and crossing degradation forecast",
-            _not_landed(6, "the damage forecast"))
+            _lazy("turnout_twin.forecast.cli", "run_forecast"))
     _add_turnout(p, required=True)
     p.add_argument("--traffic", metavar="CFG", required=True, help="traffic config: path or bundled name")
     p.add_argument("--to-mgt", type=float, metavar="X", required=True, help="forecast horizon, MGT")
+    p.add_argument("--samples", type=int, metavar="N", help="Monte-Carlo samples behind the bands (default 5; 1: no bands)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the sampling")
+    p.add_argument("--dip-groups", type=int, metavar="G", help="merge the traffic's dips into G groups (speed)")
+    p.add_argument("--speed-points", type=int, default=1, metavar="P", help="speeds per train type (default 1: the mean)")
     _add_json(p)
 
     p = add("recalibrate", "fit the damage model parameters to measured history",
-            _not_landed(6, "the recalibration"))
-    p.add_argument("history", metavar="HISTORY", help="a bag or a folder of bags/scans")
+            _lazy("turnout_twin.forecast.cli", "run_recalibrate"))
+    p.add_argument("history", metavar="HISTORY", help="a history folder (history.yaml, settlement.csv, scans/bags)")
     _add_turnout(p)
+    p.add_argument("--dip-groups", type=int, metavar="G", help="merge the traffic's dips into G groups (speed)")
     _add_json(p)
 
     p = add("make-campaign", "write a synthetic field campaign bag (VTI-simulated trains, sensor models, "

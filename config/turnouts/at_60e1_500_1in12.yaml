@@ -185,3 +185,10 @@ crossing:
   dip_depth_mm: 1.5            # assumption: seed 003 Figure 5 shows the dip but prints no depth (MODELS.md section 2: 1-3 mm)
   dip_length_m: 0.6            # assumption (a few hundred mm)
   source: "seed 003 Figure 5 (transition at ~38.3 m); nose position from the turnout geometry; dip: engineering assumption"
+damage:
+  # Seed 003's damage models at the demonstrator: truncated Sato threshold settlement
+  # and the empirical crossing model with C = 0.75 (calibrated to the measured crossing
+  # after 26 months, seed 003 section 4). Other constants: config/damage/default.yaml.
+  settlement_model: sato
+  crossing: {calibration_factor_c: 0.75, source: "seed 003 section 4: C reduced by 25 % to 0.75"}
+  source: "seed 003 sections 3-4"

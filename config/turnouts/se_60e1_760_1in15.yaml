@@ -187,3 +187,9 @@ crossing:
   dip_depth_mm: 1.2            # assumption: shallower than the 1:12 crossing (MODELS.md section 2: 1-3 mm)
   dip_length_m: 0.7            # assumption: longer transition at 1:15
   source: "nose from the turnout geometry; transition after seed 000 (crossing damage 0.5-0.8 m after the crossing point); dip: engineering assumption"
+damage:
+  # Seed 000's settlement model (Hettler linearised, eq. 3, r and alpha of its ref. [7]);
+  # the crossing model of seed 003 uncalibrated (C = 1) for this crossing.
+  # Constants and their unit readings: config/damage/default.yaml.
+  settlement_model: hettler
+  source: "seed 000 eq. 3; crossing: seed 003 eqs. 1-5, C = 1 (uncalibrated)"

@@ -1,0 +1,83 @@
+"""Benchmark of the iterative damage forecast (issue 6; run on demand, not a test).
+
+Seed 003's case: at_60e1_500_1in12 (Sato settlement, C = 0.75), 26 months of
+traffic, a mix of 3 vehicle types (ER20 locomotive, Class 91 locomotive, Mark IV
+coach) x 5 crossing dips at 120 km/h, written to a temporary traffic file with
+er20_vienna's tonnage (25 MGT/year). Target: under 60 s on the 2-core machine
+(seed 003: about six hours of Simpack), at most 42 steps. Reports seconds per step
+and per passage, and the same in the single-vehicle er20_vienna case as the
+baseline measured in the same run.
+
+    PYTHONPATH=. python bench/bench_forecast.py [--samples 1]
+"""
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+from turnout_twin.config import load_traffic, load_turnout
+from turnout_twin.forecast import forecast
+
+MIX = """\
+name: bench_seed003_mix
+description: "benchmark mix: 3 vehicle types x 5 dips, er20_vienna's tonnage"
+source: "bench/bench_forecast.py (synthetic benchmark mix)"
+days_per_year: 365
+trains:
+  - name: er20
+    consist: [{vehicle: er20_loco, count: 1}]
+    trains_per_day: 500
+    speed_kmh: {mean: 120, std: 10}
+  - name: intercity
+    consist: [{vehicle: class91_loco, count: 1}, {vehicle: mark4_coach, count: 6}]
+    trains_per_day: 36
+    speed_kmh: {mean: 120, std: 10}
+dips:
+  - {depth_mm: 1.0, length_m: 0.70, weight: 1}
+  - {depth_mm: 1.3, length_m: 0.65, weight: 1}
+  - {depth_mm: 1.6, length_m: 0.60, weight: 1}
+  - {depth_mm: 1.9, length_m: 0.55, weight: 1}
+  - {depth_mm: 2.2, length_m: 0.50, weight: 1}
+"""
+
+
+def run(turnout, traffic, samples: int) -> dict:
+    months = 26
+    to = months / 12 * traffic.mgt_per_year
+    t0 = time.perf_counter()
+    res = forecast(turnout, traffic, to, samples=samples, progress=True)
+    wall = time.perf_counter() - t0
+    return {"traffic": traffic.name, "mgt": round(to, 2), "steps": res.steps, "samples": samples,
+            "passages": res.passages, "passages_per_step": res.passages_per_step, "wall_s": round(wall, 2),
+            "s_per_step": round(wall / (res.steps + 1) / samples, 3), "s_per_passage": round(wall / res.passages, 4),
+            "crossing_change_mm": round(float(res.crossing_change_m[-1]) * 1e3, 3),
+            "peak_q_kn": (round(float(res.peak_contact_force_n[0]) / 1e3, 1), round(float(res.peak_contact_force_n[-1]) / 1e3, 1)),
+            "max_settlement_mm": round(float(res.settlement_m[-1].max()) * 1e3, 4)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=1, help="Monte-Carlo samples (bands); default 1")
+    args = ap.parse_args()
+    turnout = load_turnout("at_60e1_500_1in12")
+    base = load_traffic("er20_vienna")
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "bench_seed003_mix.yaml"
+        path.write_text(MIX)
+        mix = load_traffic(path)
+    forecast(turnout, base, 0.05)          # JIT warm-up (numba cache) outside the timing
+    print(f"mix: {mix.mgt_per_year:.1f} MGT/year, {len(mix.vehicles)} vehicle types x {len(mix.dips)} dips")
+    for tr in (base, mix):
+        r = run(turnout, tr, args.samples)
+        print(r)
+        if tr is mix:
+            ok = r["wall_s"] < 60 and r["steps"] <= 42
+            print(f"seed 003 case, {r['passages_per_step']} passages per step: {r['wall_s']} s in {r['steps']} steps "
+                  f"({r['s_per_step']} s/step, {r['s_per_passage']} s/passage); target < 60 s, <= 42 steps: "
+                  f"{'met' if ok else 'MISSED'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,236 @@
+"""Measured damage history for the recalibration (MODELS.md section 7).
+
+A history is a folder::
+
+    HISTORY/
+      history.yaml      traffic that loaded the turnout, time origin, optional turnout
+      settlement.csv    surveys or bearer datum drift: mgt|date, bearer_id, side, settlement_mm
+      crossing.csv      optional: mgt|date, crossing_change_mm (lowering positive)
+      *.csv / scans/    optional: CALIPRI exports of wing rail and nose (any file whose
+                        first lines carry '# rail:'), grouped into survey series
+      *.mcap, bag dirs  optional: rosbag2 bags with profile/scan messages (same use)
+
+``history.yaml`` keys: ``traffic`` (required: bundled name or path relative to the
+folder), ``turnout`` (optional; the CLI's --turnout wins), ``start_time`` (ISO 8601,
+the time at which the turnout had carried ``start_mgt``; required for dates and
+scans), ``start_mgt`` (MGT, default 0), ``settlement_model`` (hettler | sato,
+optional), ``description``, ``source``.
+
+Dates become MGT through the traffic's rate: mgt = start_mgt + days x
+mgt_per_year / 365.25. Scan series: sections closer than 6 h in time form one
+survey; the first survey is the reference, each later one gives the crossing
+change (the largest lowering over the sections, ``ingest.crossing.crossing_state``)
+at the MGT of its newest scan. A history with the reference survey at traffic m0
+constrains the change *since* m0.
+"""
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from turnout_twin.config import SIDES, ConfigError, load_traffic
+from turnout_twin.config.schema import load_yaml, mapping, number, string
+from turnout_twin.ingest.calipri import CalipriError, ProfileSection, parse_time_ns, read_calipri_csv
+from turnout_twin.ingest.crossing import CROSSING_RAILS, crossing_state
+
+__all__ = ["History", "SettlementObs", "CrossingObs", "load_history", "SERIES_GAP_S"]
+
+SERIES_GAP_S = 6 * 3600.0       # one survey takes minutes to hours (as ingest.crossing.CrossingTracker)
+DAYS_PER_YEAR = 365.25
+SETTLEMENT_SIDES = SIDES + ("mean",)
+
+
+@dataclass(frozen=True)
+class SettlementObs:
+    mgt: float
+    bearer_id: str
+    side: str                   # cess | 6ft | mean
+    settlement_m: float
+
+
+@dataclass(frozen=True)
+class CrossingObs:
+    mgt: float
+    change_m: float             # lowering since the reference, positive down
+    reference_mgt: float = 0.0  # traffic at the reference survey
+
+
+@dataclass
+class History:
+    path: Path
+    traffic: object
+    turnout: str | None
+    start_mgt: float
+    start_time_ns: int | None
+    settlement_model: str | None
+    settlement: list[SettlementObs] = field(default_factory=list)
+    crossing: list[CrossingObs] = field(default_factory=list)
+    scans_used: int = 0
+
+    @property
+    def max_mgt(self) -> float:
+        return max([o.mgt for o in self.settlement] + [o.mgt for o in self.crossing] + [self.start_mgt])
+
+    @property
+    def observations(self) -> int:
+        return len(self.settlement) + len(self.crossing)
+
+
+def _mgt_of(history: History, row: dict, where: str) -> float:
+    if row.get("mgt") not in (None, ""):
+        try:
+            return float(row["mgt"])
+        except ValueError:
+            raise ConfigError(f"{where}: mgt: expected a number, got {row['mgt']!r}") from None
+    if row.get("date") not in (None, ""):
+        if history.start_time_ns is None:
+            raise ConfigError(f"{where}: a date needs start_time in history.yaml")
+        try:
+            t = parse_time_ns(row["date"])
+        except ValueError:
+            raise ConfigError(f"{where}: date: expected ISO 8601, got {row['date']!r}") from None
+        return time_to_mgt(history, t)
+    raise ConfigError(f"{where}: expected a value in column mgt or date")
+
+
+def time_to_mgt(history: History, t_ns: int) -> float:
+    days = (t_ns - int(history.start_time_ns or 0)) / 86400e9
+    return history.start_mgt + days * history.traffic.mgt_per_year / DAYS_PER_YEAR
+
+
+def mgt_to_time_ns(traffic, start_time_ns: int, start_mgt: float, mgt: float) -> int:
+    """Inverse of the date -> MGT mapping (for writing synthetic histories)."""
+    return int(start_time_ns + (mgt - start_mgt) / traffic.mgt_per_year * DAYS_PER_YEAR * 86400e9)
+
+
+def _rows(path: Path, need: tuple[str, ...]):
+    with path.open(newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        cols = [c.strip() for c in (reader.fieldnames or [])]
+        missing = [c for c in need if c not in cols]
+        if missing or not ({"mgt", "date"} & set(cols)):
+            raise ConfigError(f"{path}: expected the columns {', '.join(need)} and mgt or date, got {', '.join(cols)}")
+        for i, row in enumerate(reader, start=2):
+            yield i, {k.strip(): (v or "").strip() for k, v in row.items() if k is not None}
+
+
+def _number(text: str, where: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"{where}: expected a number, got {text!r}") from None
+    if not np.isfinite(v):
+        raise ConfigError(f"{where}: expected a finite number, got {text!r}")
+    return v
+
+
+def _scan_sections(folder: Path) -> list[ProfileSection]:
+    out: list[ProfileSection] = []
+    for p in sorted(folder.rglob("*.csv")):
+        if p.name in ("settlement.csv", "crossing.csv"):
+            continue
+        head = p.read_text(encoding="utf-8", errors="replace")[:2000]
+        if "# rail:" not in head:
+            continue
+        try:
+            out.extend(read_calipri_csv(p))
+        except CalipriError as exc:
+            raise ConfigError(str(exc)) from None
+    for p in sorted(set(folder.rglob("*.mcap")) | {m.parent for m in folder.rglob("metadata.yaml")}):
+        out.extend(_bag_sections(p))
+    return [s for s in out if s.rail in CROSSING_RAILS]
+
+
+def _bag_sections(path: Path) -> list[ProfileSection]:
+    from turnout_twin.bags import BagError, read_bag, stamp_ns
+    out = []
+    try:
+        for m in read_bag(path, names={"profile/scan"}):
+            msg = m.decode()
+            out.append(ProfileSection(rail=str(msg.rail), position_m=float(msg.position_m),
+                                      time_ns=stamp_ns(msg.header.stamp), y_m=np.asarray(msg.y_m, float),
+                                      z_m=np.asarray(msg.z_m, float), turnout_id=str(msg.header.frame_id)))
+    except BagError as exc:
+        raise ConfigError(str(exc)) from None
+    return out
+
+
+def survey_series(sections: list[ProfileSection], gap_s: float = SERIES_GAP_S) -> list[list[ProfileSection]]:
+    """Split scans into surveys: a new survey starts after a gap longer than ``gap_s``."""
+    secs = sorted(sections, key=lambda s: s.time_ns)
+    groups: list[list[ProfileSection]] = []
+    for s in secs:
+        if groups and s.time_ns - groups[-1][-1].time_ns <= gap_s * 1e9:
+            groups[-1].append(s)
+        else:
+            groups.append([s])
+    return groups
+
+
+def load_history(path: str | os.PathLike[str]) -> History:
+    """Read a history folder (module doc).
+
+    Raises:
+        ConfigError: not a folder, missing history.yaml or traffic, bad rows (file, line, column).
+    """
+    folder = Path(path)
+    if not folder.is_dir():
+        raise ConfigError(f"{folder}: a history is a folder with history.yaml (a bag alone carries no traffic); "
+                          "see turnout_twin/forecast/history.py")
+    meta_path = folder / "history.yaml"
+    if not meta_path.is_file():
+        raise ConfigError(f"{folder}: no history.yaml (keys: traffic, start_time, start_mgt, turnout, settlement_model)")
+    root = load_yaml(meta_path, str(meta_path))
+    kids = mapping(root, ("traffic",), ("turnout", "start_time", "start_mgt", "settlement_model", "description",
+                                        "source"))
+    tname = string(kids["traffic"])
+    tpath = folder / tname
+    traffic = load_traffic(tpath if tpath.is_file() else tname)
+    start_time = None
+    if "start_time" in kids:
+        try:
+            start_time = parse_time_ns(str(kids["start_time"].value))
+        except ValueError:
+            raise kids["start_time"].fail("an ISO 8601 time", kids["start_time"].value) from None
+    h = History(path=folder, traffic=traffic, turnout=string(kids["turnout"]) if "turnout" in kids else None,
+                start_mgt=number(kids["start_mgt"], ge=0.0) if "start_mgt" in kids else 0.0,
+                start_time_ns=start_time,
+                settlement_model=string(kids["settlement_model"], ("hettler", "sato")) if "settlement_model" in kids
+                else None)
+    sp = folder / "settlement.csv"
+    if sp.is_file():
+        for line, row in _rows(sp, ("bearer_id", "side", "settlement_mm")):
+            where = f"{sp}: line {line}"
+            side = row["side"]
+            if side not in SETTLEMENT_SIDES:
+                raise ConfigError(f"{where}: side: expected one of {', '.join(SETTLEMENT_SIDES)}, got {side!r}")
+            h.settlement.append(SettlementObs(_mgt_of(h, row, where), row["bearer_id"], side,
+                                              _number(row["settlement_mm"], f"{where}: settlement_mm") * 1e-3))
+    cp = folder / "crossing.csv"
+    if cp.is_file():
+        for line, row in _rows(cp, ("crossing_change_mm",)):
+            where = f"{cp}: line {line}"
+            h.crossing.append(CrossingObs(_mgt_of(h, row, where),
+                                          _number(row["crossing_change_mm"], f"{where}: crossing_change_mm") * 1e-3))
+    sections = _scan_sections(folder)
+    if sections:
+        if h.start_time_ns is None:
+            raise ConfigError(f"{meta_path}: scans need start_time (to place them in MGT)")
+        series = survey_series(sections)
+        ref = series[0]
+        ref_mgt = time_to_mgt(h, max(s.time_ns for s in ref))
+        for cur in series[1:]:
+            try:
+                cs = crossing_state(ref, cur)
+            except ValueError as exc:
+                raise ConfigError(f"{folder}: scan series of {cur[-1].time_ns} ns: {exc}") from None
+            h.crossing.append(CrossingObs(time_to_mgt(h, cs.newest_time_ns), max(0.0, -cs.max_vertical_change_m),
+                                          reference_mgt=ref_mgt))
+        h.scans_used = len(sections)
+    if not h.observations:
+        raise ConfigError(f"{folder}: no observations (settlement.csv, crossing.csv or scans)")
+    return h

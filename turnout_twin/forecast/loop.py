@@ -1,0 +1,465 @@
+"""The iterative damage forecast (MODELS.md section 6; seeds 000 and 003).
+
+Per step, for the current state (bearer settlement, voids, trackbed stiffness,
+crossing change):
+
+1. VTI passages on the crossing panel (``crossing_panel_x_range``, 22 m, seed 003)
+   for every distinct (vehicle, speed, dip) of the traffic mix, with the
+   settlement as track irregularity (``settlement_m``) and the crossing change as
+   the change of the wheel trajectory on top of each wheel profile's dip
+   (:mod:`turnout_twin.damage.crossing`);
+2. damage rates per axle pass, weighted by each passage's share of the axle
+   passes: settlement per bearer end (Hettler from the bearer's max force, or Sato
+   from its max ballast pressure; the bogie's max is taken for both of its axles)
+   and the crossing load factor g(N, Q) of seed 003 eq. 3 per axle (the 250 Hz
+   peak of that axle's wheel on the crossing rail);
+3. the step dN (axle passes): the largest that keeps the largest settlement
+   increment <= 0.1 mm (seed 003), the crossing increment <= its cap, the step
+   <= ``max_step_mgt``, and lands on the horizon and the ``checkpoints_mgt``;
+4. explicit update (rates from the start of the step, as seed 003), N += dN.
+
+Only the bearers the wheels roll over (the panel less the run-in margins) get
+settlement and are reported; the feedback extends their settlement to the panel
+ends (constant), so the rail ends do not see an artificial step.
+
+Bands: ``samples`` runs; sample 0 is the nominal one, the others draw the trackbed
+stiffness per bearer end (lognormal with the state's std, or the config's CV) and
+the damage parameters (lognormal with the config's CVs) from
+``numpy.random.default_rng(seed)``. Each sample has its own adaptive steps; the
+median / 5 % / 95 % are taken across samples on the nominal run's MGT grid.
+With ``samples=1`` the bands equal the line (the Forecast message's "no bands").
+
+Speed: ``dt=2e-4`` s (validated in tests/test_forecast.py against the time-step
+rule: 250 Hz peak Q and bearer forces within 0.5 %), one TrackModel per sample,
+one BogieModel per vehicle, the mean speed of each train (``speed_points=3`` adds
++-sqrt(3) std at weights 1/6, Gauss-Hermite), ``dip_groups`` can merge the dip
+spread into fewer equal-weight groups.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from turnout_twin.config import ConfigError
+from turnout_twin.damage import DamageParams, damage_params, dip_map, settlement_rate
+from turnout_twin.damage.crossing import axles_for_increment, load_factor, reference_change
+from turnout_twin.vti import BogieModel, Dip, TrackModel, crossing_panel_x_range, simulate_passage
+
+from .progress import Progress
+from .state import ForecastState, initial_state
+
+__all__ = ["forecast", "ForecastResult", "StepLoads", "passage_mix", "DAYS_PER_YEAR"]
+
+DAYS_PER_YEAR = 365.25        # calendar days per year (traffic: days_per_year operating days in it)
+MARGIN_M = 3.0                # run-in margin of simulate_passage (wheels never reach the first/last 3 m)
+DT_FORECAST_S = 2e-4          # vti/README.md: 250 Hz peak within 0.05 % (ER20); checked in tests
+DIP_SIDE = "6ft"              # the crossing rail of the bundled turnouts (vti/README.md caveat)
+_DIP_SIDE_WHEELS = {"6ft": (1, 3), "cess": (0, 2), "both": (0, 1, 2, 3)}
+_GH3 = ((-np.sqrt(3.0), 1 / 6), (0.0, 2 / 3), (np.sqrt(3.0), 1 / 6))   # Gauss-Hermite, 3 points
+
+
+@dataclass(frozen=True)
+class MixPassage:
+    """One distinct passage of the mix and its share of the axle passes."""
+
+    vehicle: str
+    speed_kmh: float
+    dip_depth_m: float
+    dip_length_m: float
+    weight: float
+    label: str = ""
+
+
+def passage_mix(traffic: Any, turnout: Any, *, speed_points: int = 1, dip_groups: int | None = None
+                ) -> list[MixPassage]:
+    """The distinct (vehicle, speed, dip) passages of a traffic mix with their axle shares.
+
+    A train type's vehicle gets the share of axles it contributes (4 per vehicle);
+    each dip its weight (the turnout's own crossing dip if the traffic has none).
+
+    Raises:
+        ConfigError: speed_points not 1 or 3, or dip_groups < 1.
+    """
+    if speed_points not in (1, 3):
+        raise ConfigError(f"speed_points must be 1 or 3, got {speed_points}")
+    dips = [(d.depth_m, d.length_m, d.weight, d.label) for d in traffic.dips]
+    if not dips:
+        c = turnout.crossing
+        dips = [(c.dip_depth_m, c.dip_length_m, 1.0, "turnout")] if c is not None else [(0.0, 1.0, 1.0, "none")]
+    if dip_groups is not None:
+        if dip_groups < 1:
+            raise ConfigError(f"dip_groups must be >= 1, got {dip_groups}")
+        dips = _group_dips(dips, dip_groups)
+    axles: dict[tuple[str, float], float] = {}
+    for t in traffic.trains:
+        for vname, count in t.consist:
+            pts = ((0.0, 1.0),) if speed_points == 1 or t.speed_std_kmh == 0 else _GH3
+            for z, w in pts:
+                v = max(1.0, t.speed_mean_kmh + z * t.speed_std_kmh)
+                key = (vname, round(v, 6))
+                axles[key] = axles.get(key, 0.0) + t.trains_per_day * count * 4 * w
+    total = sum(axles.values())
+    return [MixPassage(vname, v, dd, dl, a / total * w, lab)
+            for (vname, v), a in sorted(axles.items()) for dd, dl, w, lab in dips]
+
+
+def _group_dips(dips: list, k: int) -> list:
+    order = sorted(dips, key=lambda d: d[0])
+    w = np.array([d[2] for d in order])
+    cum = np.cumsum(w) / w.sum()
+    out = []
+    lo = 0
+    for g in range(1, k + 1):
+        hi = int(np.searchsorted(cum, g / k - 1e-9)) + 1
+        hi = max(hi, lo + 1) if lo < len(order) else hi
+        grp = order[lo:hi]
+        lo = hi
+        if not grp:
+            continue
+        ww = np.array([d[2] for d in grp])
+        out.append((float(np.average([d[0] for d in grp], weights=ww)), float(np.average([d[1] for d in grp], weights=ww)),
+                    float(ww.sum()), "+".join(d[3] for d in grp)))
+    return out
+
+
+@dataclass
+class StepLoads:
+    """The loads of one step (nominal sample): what the recalibration re-weights."""
+
+    mgt: float
+    n_axles: float            # crossing N at the start of the step
+    d_axles: float            # axle passes of the step
+    weights: np.ndarray       # (K,) axle shares of the passages
+    force_n: np.ndarray       # (K, B, 2) bearer max force of the reported bearers
+    pressure_pa: np.ndarray   # (K, B, 2)
+    q_axle_n: np.ndarray      # (K, 2) 250 Hz peak per axle on the crossing rail
+
+
+@dataclass
+class ForecastResult:
+    """A forecast: S recorded states (S - 1 steps) for B reported bearers."""
+
+    turnout_id: str
+    traffic_id: str
+    settlement_model: str
+    mgt: np.ndarray                      # (S,)
+    days: np.ndarray                     # (S,) calendar days from the start
+    axles: np.ndarray                    # (S,) axle passes from the start
+    bearer_ids: tuple[str, ...]
+    bearer_x_m: np.ndarray               # (B,)
+    settlement_m: np.ndarray             # (S, B) median of the mean of both ends
+    settlement_p05_m: np.ndarray
+    settlement_p95_m: np.ndarray
+    settlement_side_m: np.ndarray        # (S, B, 2) median per side [cess, 6ft]
+    crossing_change_m: np.ndarray        # (S,) median
+    crossing_change_p05_m: np.ndarray
+    crossing_change_p95_m: np.ndarray
+    crossing_dip_depth_increase_m: np.ndarray   # (S,) nominal run
+    peak_contact_force_n: np.ndarray     # (S,) nominal run: axle-share-weighted mean of the passages' 250 Hz peaks
+    peak_contact_force_max_n: np.ndarray # (S,) nominal run: largest 250 Hz peak of the mix
+    peak_contact_force_p05_n: np.ndarray
+    peak_contact_force_p95_n: np.ndarray
+    steps: int
+    samples: int
+    passages: int                        # VTI passages simulated (all samples)
+    passages_per_step: int
+    wall_time_s: float
+    start_mgt: float
+    final_state: ForecastState
+    params: DamageParams
+    loads: list[StepLoads] = field(default_factory=list)
+    sample_settlement_max_m: np.ndarray | None = None   # (samples, S) max over bearers, for diagnostics
+
+    def to_message_fields(self, *, stiffness_source: str = "config") -> dict[str, Any]:
+        """The fields of ``turnout_twin_msgs/Forecast`` (SI; bearer-major ``b * steps + s``), header excluded."""
+        s_count = self.mgt.size
+        flat = lambda a: np.asarray(a, np.float32).T.reshape(-1)  # noqa: E731  (S, B) -> bearer-major
+        return {
+            "turnout_id": self.turnout_id, "traffic_id": self.traffic_id, "settlement_model": self.settlement_model,
+            "stiffness_source": stiffness_source, "start_mgt": float(self.start_mgt), "steps": int(s_count),
+            "mgt": self.mgt.astype(float), "days": self.days.astype(float),
+            "peak_contact_force_n": self.peak_contact_force_n.astype(float),
+            "crossing_change_m": self.crossing_change_m.astype(float),
+            "crossing_change_p05_m": self.crossing_change_p05_m.astype(float),
+            "crossing_change_p95_m": self.crossing_change_p95_m.astype(float),
+            "bearer_ids": list(self.bearer_ids), "bearer_x_m": self.bearer_x_m.astype(float),
+            "settlement_m": flat(self.settlement_m), "settlement_p05_m": flat(self.settlement_p05_m),
+            "settlement_p95_m": flat(self.settlement_p95_m),
+            "samples": int(self.samples), "wall_time_s": float(self.wall_time_s),
+        }
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """INTERFACES.md ``forecast --json`` keys plus bands and extras (mm, kN)."""
+        mm, kn = 1e3, 1e-3
+        bearers = []
+        for j, bid in enumerate(self.bearer_ids):
+            bearers.append({
+                "id": bid, "x_m": float(self.bearer_x_m[j]),
+                "settlement_mm": (self.settlement_m[:, j] * mm).round(5).tolist(),
+                "settlement_p05_mm": (self.settlement_p05_m[:, j] * mm).round(5).tolist(),
+                "settlement_p95_mm": (self.settlement_p95_m[:, j] * mm).round(5).tolist(),
+                "settlement_cess_mm": (self.settlement_side_m[:, j, 0] * mm).round(5).tolist(),
+                "settlement_6ft_mm": (self.settlement_side_m[:, j, 1] * mm).round(5).tolist(),
+            })
+        return {
+            "turnout": self.turnout_id, "traffic": self.traffic_id, "settlement_model": self.settlement_model,
+            "start_mgt": self.start_mgt,
+            "mgt": self.mgt.round(6).tolist(), "days": self.days.round(3).tolist(),
+            "bearers": bearers,
+            "crossing_geometry_change_mm": (self.crossing_change_m * mm).round(5).tolist(),
+            "crossing_geometry_change_p05_mm": (self.crossing_change_p05_m * mm).round(5).tolist(),
+            "crossing_geometry_change_p95_mm": (self.crossing_change_p95_m * mm).round(5).tolist(),
+            "crossing_dip_depth_increase_mm": (self.crossing_dip_depth_increase_m * mm).round(5).tolist(),
+            "peak_contact_force_kn": (self.peak_contact_force_n * kn).round(4).tolist(),
+            "peak_contact_force_max_kn": (self.peak_contact_force_max_n * kn).round(4).tolist(),
+            "peak_contact_force_p05_kn": (self.peak_contact_force_p05_n * kn).round(4).tolist(),
+            "peak_contact_force_p95_kn": (self.peak_contact_force_p95_n * kn).round(4).tolist(),
+            "max_settlement_mm": float(self.settlement_m[-1].max() * mm),
+            "steps": int(self.steps), "samples": int(self.samples), "passages": int(self.passages),
+            "passages_per_step": int(self.passages_per_step), "wall_time_s": float(self.wall_time_s),
+            "parameters_source": self.params.source,
+        }
+
+
+@dataclass
+class _Run:
+    mgt: list
+    axles: list
+    settlement: list          # (B, 2) per record
+    crossing: list
+    dip_inc: list
+    q_mean: list
+    q_max: list
+    loads: list
+    state: ForecastState
+    passages: int = 0
+    bearer_ids: tuple = ()
+    bearer_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def _lognormal(rng: np.random.Generator, cv: float, size=None) -> np.ndarray:
+    s = np.sqrt(np.log1p(cv * cv))
+    return np.exp(s * rng.standard_normal(size))
+
+
+def _sample_params(p: DamageParams, rng: np.random.Generator) -> DamageParams:
+    u = p.uncertainty
+    return p.replace(
+        hettler={"r_m": p.hettler.r_m * float(_lognormal(rng, u.hettler_r_cv)),
+                 "alpha": p.hettler.alpha * float(_lognormal(rng, u.hettler_alpha_cv))},
+        sato={"beta_m_per_pa": p.sato.beta_m_per_pa * float(_lognormal(rng, u.sato_beta_cv)),
+              "threshold_pa": p.sato.threshold_pa * float(_lognormal(rng, u.sato_threshold_cv))},
+        crossing={"c": p.crossing.c * float(_lognormal(rng, u.crossing_c_cv))})
+
+
+class _Context:
+    """What does not change within a forecast: configs, mix, bogies, panel, dip map."""
+
+    def __init__(self, turnout, traffic, params, x_range, dt, speed_points, dip_groups, state):
+        self.turnout, self.traffic, self.params = turnout, traffic, params
+        self.x_range = crossing_panel_x_range(turnout) if x_range is None else x_range
+        self.dt = dt
+        self.mix = passage_mix(traffic, turnout, speed_points=speed_points, dip_groups=dip_groups)
+        self.weights = np.array([m.weight for m in self.mix])
+        gross_t = traffic.gross_tonnes_per_day
+        self.axles_per_mgt = traffic.axles_per_day / (gross_t / 1e6)
+        self.calendar_days_per_mgt = DAYS_PER_YEAR / traffic.mgt_per_year
+        self.bogies: dict[str, BogieModel] = {}
+        self.dmap = dip_map(params.basis, measured=(state.crossing_section_rails, state.crossing_section_position_m,
+                                                    state.crossing_basis) if state.crossing_basis_measured else None)
+        c = turnout.crossing
+        self.traj_shift = (float(c.transition_x_m) - self.dmap.transition_from_tip_m) if c is not None else None
+        self.q_wheels = list(_DIP_SIDE_WHEELS[DIP_SIDE])
+
+    def bogie(self, name: str, half_gauge: float) -> BogieModel:
+        if name not in self.bogies:
+            self.bogies[name] = BogieModel.from_vehicle(self.traffic.vehicles[name], half_gauge_m=half_gauge)
+        return self.bogies[name]
+
+
+def _panel(ctx: _Context, stiffness: np.ndarray, voids: np.ndarray):
+    t = ctx.turnout.with_trackbed(stiffness_n_per_m=stiffness, void_gap_m=voids)
+    tm = TrackModel.from_turnout(t, x_range=ctx.x_range)
+    idx = np.array([ctx.turnout.bearer_index(b) for b in tm.bearer_ids])
+    x = tm.bearer_x
+    loaded = (x >= x[0] + MARGIN_M - 1e-9) & (x <= x[-1] - MARGIN_M + 1e-9)
+    return t, tm, idx, loaded
+
+
+def _evaluate(ctx, t, tm, idx, loaded, state, params, model):
+    """One pass over the mix at the current state -> rates and loads."""
+    s_panel = state.settlement_m[idx].copy()
+    li = np.flatnonzero(loaded)
+    s_panel[: li[0]] = s_panel[li[0]]
+    s_panel[li[-1] + 1:] = s_panel[li[-1]]
+    traj = None
+    if state.crossing_change_m > 0 and ctx.traj_shift is not None:
+        x_tip, dz = ctx.dmap.trajectory_change(state.crossing_change_m)
+        traj = (x_tip + ctx.traj_shift, dz)
+    k = len(ctx.mix)
+    force = np.zeros((k, li.size, 2))
+    press = np.zeros((k, li.size, 2))
+    q_axle = np.zeros((k, 2))
+    q_peak = np.zeros(k)
+    for j, m in enumerate(ctx.mix):
+        v = m.speed_kmh / 3.6
+        dt = ctx.dt if ctx.dt is None else min(ctx.dt, m.dip_length_m / (40 * v)) if m.dip_depth_m > 0 else ctx.dt
+        res = simulate_passage(t, ctx.bogie(m.vehicle, tm.half_gauge), m.speed_kmh,
+                               dip=Dip(m.dip_depth_m, m.dip_length_m), wheel_trajectory=traj,
+                               settlement_m=s_panel, track=tm, dt=dt, dip_side=DIP_SIDE)
+        force[j] = res.bearer_max_force_n[li]
+        press[j] = res.bearer_max_pressure_pa[li]
+        qw = res.contact_force_lp250_n[:, ctx.q_wheels].max(axis=0)
+        q_axle[j] = qw.reshape(2, -1).max(axis=1) if qw.size == 4 else qw
+        q_peak[j] = res.peak_contact_force_lp250_n
+    w = ctx.weights
+    rates = np.stack([settlement_rate(model, force[j], press[j], params) for j in range(k)])
+    rate = np.einsum("k,kbs->bs", w, rates)
+    g = float(np.einsum("k,ka->", w, load_factor(state.crossing_axles, q_axle, params.crossing)) / 2.0)
+    return rate, g, float(w @ q_peak), float(q_peak.max()), (force, press, q_axle), k
+
+
+def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: np.ndarray, to_mgt: float,
+         checkpoints: list[float], progress: Progress, sample: int) -> _Run:
+    model = params.settlement_model
+    t, tm, idx, loaded = _panel(ctx, stiffness, state.void_gap_m)
+    rep = idx[loaded]
+    st = state.copy()
+    run = _Run([st.mgt], [st.axles], [st.settlement_m[rep].copy()], [st.crossing_change_m],
+               [ctx.dmap.apply(st.crossing_change_m)[0]], [], [], [], st)
+    caps = params.steps
+    span = to_mgt - state.mgt
+    marks = sorted(c for c in checkpoints if state.mgt < c < to_mgt) + [to_mgt]
+    step = 0
+    while True:
+        rate, g, qm, qx, loads, k = _evaluate(ctx, t, tm, idx, loaded, st, params, model)
+        run.passages += k
+        run.q_mean.append(qm)
+        run.q_max.append(qx)
+        if st.mgt >= to_mgt - 1e-12:
+            break
+        target = next(m for m in marks if m > st.mgt + 1e-12)
+        dn = (target - st.mgt) * ctx.axles_per_mgt
+        dn = min(dn, caps.max_step_mgt * ctx.axles_per_mgt)
+        rmax = float(rate.max())
+        if rmax > 0:
+            dn = min(dn, caps.max_settlement_increment_m / rmax)
+        if not ctx.evolve_crossing:
+            g = 0.0
+        dn = min(dn, axles_for_increment(st.crossing_axles, g, caps.max_crossing_increment_m, params.crossing))
+        dn = max(dn, 1.0)
+        land = abs((st.mgt + dn / ctx.axles_per_mgt) - target) * ctx.axles_per_mgt < 1e-6 * max(dn, 1.0)
+        run.loads.append(StepLoads(st.mgt, st.crossing_axles, dn, ctx.weights.copy(), *loads))
+        st.settlement_m[rep] += rate * dn
+        st.crossing_change_m += g * float(reference_change(st.crossing_axles + dn, params.crossing)
+                                          - reference_change(st.crossing_axles, params.crossing))
+        st.crossing_axles += dn
+        st.axles += dn
+        st.mgt = target if land else st.mgt + dn / ctx.axles_per_mgt
+        st.days = (st.mgt - state.mgt) * ctx.calendar_days_per_mgt + state.days
+        st.crossing_dip_increase_m = ctx.dmap.apply(st.crossing_change_m)[0]
+        step += 1
+        run.mgt.append(st.mgt)
+        run.axles.append(st.axles)
+        run.settlement.append(st.settlement_m[rep].copy())
+        run.crossing.append(st.crossing_change_m)
+        run.dip_inc.append(st.crossing_dip_increase_m)
+        progress.update(sample, st.mgt - state.mgt, span, step)
+    st.crossing_basis = ctx.dmap.basis.copy()
+    st.crossing_section_rails = ctx.dmap.section_rails
+    st.crossing_section_position_m = ctx.dmap.section_position_m.copy()
+    run.state = st
+    run.bearer_ids = tuple(tm.bearer_ids[i] for i in np.flatnonzero(loaded))
+    run.bearer_x = tm.bearer_x[loaded]
+    return run
+
+
+def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState | None = None,
+             params: DamageParams | None = None, samples: int = 1, seed: int = 0,
+             progress: bool | None = None, x_range: tuple[float, float] | None = None,
+             dt: float | None = DT_FORECAST_S, speed_points: int = 1, dip_groups: int | None = None,
+             checkpoints_mgt: tuple[float, ...] = (), evolve_crossing: bool = True) -> ForecastResult:
+    """Forecast settlement and crossing change from ``state`` (default: new) to ``to_mgt``.
+
+    Args:
+        turnout, traffic: config objects (``load_turnout``, ``load_traffic``).
+        to_mgt: traffic carried at the end, MGT (the state's ``mgt`` at the start).
+        params: damage parameters; default :func:`damage_params` of the turnout.
+        samples: Monte-Carlo runs behind the bands (1 = nominal only).
+        seed: seed of ``numpy.random.default_rng`` for the samples.
+        progress: progress lines on stderr (None: only if the run lasts > 2 s).
+        x_range: modelled x range; default the 22 m crossing panel.
+        dt: VTI time step (None: the VTI's time-step rule).
+        checkpoints_mgt: MGT values the steps must land on (reporting points).
+        evolve_crossing: False freezes the crossing geometry at the state's (seed 000's
+            long-term runs: rail profiles updated at 2 MGT, then settlement only).
+
+    Raises:
+        ConfigError: bad arguments (names them), bad damage config.
+    """
+    t0 = time.perf_counter()
+    if params is None:
+        params = damage_params(turnout)
+    if state is None:
+        state = initial_state(turnout)
+    if state.turnout_id != turnout.name or len(state.bearer_ids) != turnout.n_bearers:
+        raise ConfigError(f"forecast state is for turnout {state.turnout_id!r} ({len(state.bearer_ids)} bearers), "
+                          f"not {turnout.name!r} ({turnout.n_bearers})")
+    if not np.isfinite(to_mgt) or to_mgt <= state.mgt:
+        raise ConfigError(f"to_mgt must be greater than the state's traffic ({state.mgt:g} MGT), got {to_mgt!r}")
+    if int(samples) < 1:
+        raise ConfigError(f"samples must be >= 1, got {samples!r}")
+    samples = int(samples)
+    if turnout.crossing is None and x_range is None:
+        x = np.asarray(turnout.bearer_x_m)
+        x_range = (float(x[0]), float(x[-1]))
+    ctx = _Context(turnout, traffic, params, x_range, dt, speed_points, dip_groups, state)
+    ctx.evolve_crossing = bool(evolve_crossing)
+    prog = Progress(turnout.name, to_mgt - state.mgt, samples, enabled=progress)
+    rng = np.random.default_rng(seed)
+    runs = []
+    for s in range(samples):
+        k = state.trackbed_stiffness_n_per_m
+        p = params
+        if s > 0:
+            if state.trackbed_stiffness_std_n_per_m is not None:
+                cv = state.trackbed_stiffness_std_n_per_m / k
+                k = k * np.exp(np.sqrt(np.log1p(cv * cv)) * rng.standard_normal(k.shape))
+            else:
+                k = k * _lognormal(rng, params.uncertainty.trackbed_stiffness_cv, k.shape)
+            p = _sample_params(params, rng)
+        runs.append(_run(ctx, state, p, k, to_mgt, list(checkpoints_mgt), prog, s))
+    nom = runs[0]
+    grid = np.array(nom.mgt)
+
+    def on_grid(r: _Run, values: list) -> np.ndarray:
+        a = np.asarray(values, float)
+        x = np.asarray(r.mgt, float)
+        flat = a.reshape(a.shape[0], -1)
+        return np.stack([np.interp(grid, x, flat[:, i]) for i in range(flat.shape[1])], axis=1).reshape(
+            (grid.size,) + a.shape[1:])
+
+    sett = np.stack([on_grid(r, r.settlement) for r in runs])          # (R, S, B, 2)
+    mean_ends = sett.mean(axis=3)
+    cross = np.stack([on_grid(r, r.crossing) for r in runs])           # (R, S)
+    qm = np.stack([on_grid(r, r.q_mean) for r in runs])
+    pct = lambda a, q: np.percentile(a, q, axis=0)  # noqa: E731
+    res = ForecastResult(
+        turnout_id=turnout.name, traffic_id=traffic.name, settlement_model=params.settlement_model,
+        mgt=grid, days=(grid - state.mgt) * ctx.calendar_days_per_mgt + state.days,
+        axles=np.array(nom.axles), bearer_ids=nom.bearer_ids, bearer_x_m=np.array(nom.bearer_x),
+        settlement_m=np.median(mean_ends, axis=0), settlement_p05_m=pct(mean_ends, 5), settlement_p95_m=pct(mean_ends, 95),
+        settlement_side_m=np.median(sett, axis=0),
+        crossing_change_m=np.median(cross, axis=0), crossing_change_p05_m=pct(cross, 5),
+        crossing_change_p95_m=pct(cross, 95), crossing_dip_depth_increase_m=np.array(nom.dip_inc),
+        peak_contact_force_n=np.array(nom.q_mean), peak_contact_force_max_n=np.array(nom.q_max),
+        peak_contact_force_p05_n=pct(qm, 5), peak_contact_force_p95_n=pct(qm, 95),
+        steps=len(nom.mgt) - 1, samples=samples, passages=sum(r.passages for r in runs),
+        passages_per_step=len(ctx.mix), wall_time_s=0.0, start_mgt=state.mgt, final_state=nom.state,
+        params=params, loads=nom.loads, sample_settlement_max_m=mean_ends.max(axis=2))
+    prog.update(samples - 1, to_mgt - state.mgt, to_mgt - state.mgt, res.steps, force=bool(progress))
+    res.wall_time_s = time.perf_counter() - t0
+    return res

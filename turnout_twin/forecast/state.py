@@ -1,0 +1,154 @@
+"""The forecast state: what the iterative scheme carries from step to step (SI units).
+
+Saveable and restorable (``to_dict`` / ``from_dict``, JSON-able) so a forecast can
+resume from the state of a previous one or from the twin's live estimates.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from turnout_twin.config import SIDES, ConfigError
+
+__all__ = ["ForecastState", "initial_state"]
+
+STATE_VERSION = 1
+
+
+def _arr(a: Any, shape: tuple[int, ...] | None = None, what: str = "") -> np.ndarray:
+    out = np.array(a, dtype=float)
+    if shape is not None and out.shape != shape:
+        raise ConfigError(f"forecast state: {what}: expected shape {shape}, got {out.shape}")
+    if not np.isfinite(out).all():
+        raise ConfigError(f"forecast state: {what}: expected finite values")
+    return out
+
+
+@dataclass
+class ForecastState:
+    """Damage state of one turnout (arrays over all its bearers, columns [cess, 6ft]).
+
+    - ``settlement_m`` (n, 2): ballast settlement per bearer end since the start of
+      the record, down positive (fed to the VTI as track irregularity);
+    - ``void_gap_m`` (n, 2): hanging-bearer gaps (VTI bilinear trackbed); not evolved
+      by the damage models (the settlement enters as rail irregularity);
+    - ``trackbed_stiffness_n_per_m`` (n, 2) and optional ``..._std_n_per_m``;
+    - crossing: ``crossing_change_m`` (d of seed 003 eq. 4, lowering positive),
+      ``crossing_axles`` (N since the crossing was new: eqs. 1-3 need it), and the
+      geometry it implies (``crossing_lowering_m`` per section = d x basis,
+      ``crossing_dip_increase_m``; sections and basis in ``crossing_section_*``);
+    - traffic carried: ``mgt``, ``axles``, ``days`` (calendar days since the start).
+    """
+
+    turnout_id: str
+    bearer_ids: tuple[str, ...]
+    bearer_x_m: np.ndarray
+    settlement_m: np.ndarray
+    void_gap_m: np.ndarray
+    trackbed_stiffness_n_per_m: np.ndarray
+    trackbed_stiffness_std_n_per_m: np.ndarray | None = None
+    crossing_change_m: float = 0.0
+    crossing_axles: float = 0.0
+    crossing_section_rails: tuple[str, ...] = ()
+    crossing_section_position_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    crossing_basis: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    crossing_basis_measured: bool = False
+    crossing_dip_increase_m: float = 0.0
+    mgt: float = 0.0
+    axles: float = 0.0
+    days: float = 0.0
+
+    @property
+    def crossing_lowering_m(self) -> np.ndarray:
+        return self.crossing_change_m * np.asarray(self.crossing_basis, float)
+
+    def copy(self) -> "ForecastState":
+        return replace(self, settlement_m=self.settlement_m.copy(), void_gap_m=self.void_gap_m.copy(),
+                       trackbed_stiffness_n_per_m=self.trackbed_stiffness_n_per_m.copy(),
+                       trackbed_stiffness_std_n_per_m=None if self.trackbed_stiffness_std_n_per_m is None
+                       else self.trackbed_stiffness_std_n_per_m.copy())
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able dict (SI; arrays as nested lists)."""
+        std = self.trackbed_stiffness_std_n_per_m
+        return {
+            "version": STATE_VERSION, "turnout_id": self.turnout_id, "sides": list(SIDES),
+            "bearer_ids": list(self.bearer_ids), "bearer_x_m": self.bearer_x_m.tolist(),
+            "settlement_m": self.settlement_m.tolist(), "void_gap_m": self.void_gap_m.tolist(),
+            "trackbed_stiffness_n_per_m": self.trackbed_stiffness_n_per_m.tolist(),
+            "trackbed_stiffness_std_n_per_m": None if std is None else std.tolist(),
+            "crossing": {"change_m": self.crossing_change_m, "axles": self.crossing_axles,
+                         "section_rails": list(self.crossing_section_rails),
+                         "section_position_m": np.asarray(self.crossing_section_position_m).tolist(),
+                         "basis": np.asarray(self.crossing_basis).tolist(),
+                         "basis_measured": self.crossing_basis_measured,
+                         "lowering_m": self.crossing_lowering_m.tolist(),
+                         "dip_increase_m": self.crossing_dip_increase_m},
+            "traffic": {"mgt": self.mgt, "axles": self.axles, "days": self.days},
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "ForecastState":
+        """Inverse of :meth:`to_dict`.
+
+        Raises:
+            ConfigError: missing keys or inconsistent shapes.
+        """
+        try:
+            ids = tuple(str(b) for b in d["bearer_ids"])
+            n = len(ids)
+            c, t = d["crossing"], d["traffic"]
+            std = d.get("trackbed_stiffness_std_n_per_m")
+            return cls(
+                turnout_id=str(d["turnout_id"]), bearer_ids=ids,
+                bearer_x_m=_arr(d["bearer_x_m"], (n,), "bearer_x_m"),
+                settlement_m=_arr(d["settlement_m"], (n, 2), "settlement_m"),
+                void_gap_m=_arr(d["void_gap_m"], (n, 2), "void_gap_m"),
+                trackbed_stiffness_n_per_m=_arr(d["trackbed_stiffness_n_per_m"], (n, 2), "trackbed_stiffness_n_per_m"),
+                trackbed_stiffness_std_n_per_m=None if std is None else _arr(std, (n, 2), "trackbed_stiffness_std"),
+                crossing_change_m=float(c["change_m"]), crossing_axles=float(c["axles"]),
+                crossing_section_rails=tuple(c.get("section_rails", ())),
+                crossing_section_position_m=_arr(c.get("section_position_m", []), None, "crossing.section_position_m"),
+                crossing_basis=_arr(c.get("basis", []), None, "crossing.basis"),
+                crossing_basis_measured=bool(c.get("basis_measured", False)),
+                crossing_dip_increase_m=float(c.get("dip_increase_m", 0.0)),
+                mgt=float(t["mgt"]), axles=float(t["axles"]), days=float(t["days"]))
+        except (KeyError, TypeError) as exc:
+            raise ConfigError(f"forecast state: missing or malformed key {exc}") from None
+
+
+def initial_state(turnout: Any, *, trackbed_stiffness_n_per_m: np.ndarray | None = None,
+                  trackbed_stiffness_std_n_per_m: np.ndarray | None = None,
+                  settlement_m: np.ndarray | None = None, crossing_change_m: float = 0.0,
+                  crossing_axles: float = 0.0, crossing: Any = None, mgt: float = 0.0) -> ForecastState:
+    """A state from the turnout config, optionally with the twin's estimates.
+
+    Args:
+        trackbed_stiffness_n_per_m, trackbed_stiffness_std_n_per_m: (n, 2) estimates
+            (StiffnessEstimate); default the config's stiffness and no std.
+        crossing: a ``turnout_twin.ingest.crossing.CrossingState`` from scans: its
+            measured change sets ``crossing_change_m`` (if not given) and its basis
+            replaces the config's parametric one.
+        crossing_axles: axle passes the crossing has already carried (seed 003 eq. 1's N).
+    """
+    n = turnout.n_bearers
+    k = np.array(turnout.trackbed_stiffness_n_per_m if trackbed_stiffness_n_per_m is None
+                 else trackbed_stiffness_n_per_m, float)
+    st = ForecastState(
+        turnout_id=turnout.name, bearer_ids=tuple(turnout.bearer_ids), bearer_x_m=np.array(turnout.bearer_x_m, float),
+        settlement_m=np.zeros((n, 2)) if settlement_m is None else _arr(settlement_m, (n, 2), "settlement_m"),
+        void_gap_m=np.array(turnout.void_gap_m, float),
+        trackbed_stiffness_n_per_m=_arr(k, (n, 2), "trackbed_stiffness_n_per_m"),
+        trackbed_stiffness_std_n_per_m=None if trackbed_stiffness_std_n_per_m is None
+        else _arr(trackbed_stiffness_std_n_per_m, (n, 2), "trackbed_stiffness_std_n_per_m"),
+        crossing_change_m=float(crossing_change_m), crossing_axles=float(crossing_axles), mgt=float(mgt))
+    if crossing is not None:
+        st.crossing_section_rails = tuple(crossing.section_rails)
+        st.crossing_section_position_m = np.asarray(crossing.section_position_m, float)
+        st.crossing_basis = np.asarray(crossing.basis, float)
+        st.crossing_basis_measured = bool(np.any(st.crossing_basis > 0))
+        if crossing_change_m == 0.0:
+            st.crossing_change_m = max(0.0, -float(crossing.max_vertical_change_m))
+    return st
