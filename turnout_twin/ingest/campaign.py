@@ -28,15 +28,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy import signal as _signal
 
 from turnout_twin.bags import BagWriter, profile_scan, sensor_block
 from turnout_twin.config import SIDES, Traffic, Turnout
 from turnout_twin.ingest import sensors
 from turnout_twin.ingest.calipri import parse_time_ns
 from turnout_twin.ingest.crossing import NominalCrossing, nominal_crossing_sections
-from turnout_twin.ingest.trains import TrainLayout, train_layout
+from turnout_twin.ingest.trains import train_layout
 from turnout_twin.interfaces import PROFILE_SCAN, SENSOR_KINDS
+from turnout_twin.vti.train import BogieResponse, train_motion
 
 #: seed 004 section 2.2: the monitoring campaign ran in March 2016
 DEFAULT_START = "2016-03-14T06:00:00Z"
@@ -133,76 +133,31 @@ def _schedule(traffic: Traffic, s: CampaignSettings, rng: np.random.Generator) -
 
 
 class _BogieLibrary:
-    """VTI bogie responses D(x_lead) per (vehicle, speed bin, stiffness state), computed once each."""
+    """VTI bogie responses per (vehicle, speed bin, stiffness state), computed once each."""
 
     def __init__(self, traffic: Traffic, s: CampaignSettings, progress: Callable[[str], None]) -> None:
+        self.traffic, self.s, self.progress = traffic, s, progress
+        self._cache: dict[tuple, BogieResponse] = {}
+
+    def response(self, turnout: Turnout, state: int, vehicle: str, speed_kmh: float) -> BogieResponse:
         from turnout_twin.vti import simulate_passage
 
-        self._sim = simulate_passage
-        self.traffic, self.s, self.progress = traffic, s, progress
-        self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, tuple[str, ...]]] = {}
-        self._motion: dict[tuple, tuple[np.ndarray, ...]] = {}
-
-    def response(self, turnout: Turnout, state: int, vehicle: str, speed_kmh: float):
         v_bin = max(self.s.speed_bin_kmh, round(speed_kmh / self.s.speed_bin_kmh) * self.s.speed_bin_kmh)
         key = (vehicle, v_bin, state)
         if key not in self._cache:
             t0 = time.perf_counter()
-            r = self._sim(turnout, self.traffic.vehicles[vehicle], v_bin, dt=self.s.vti_dt_s)
-            lead = np.interp(r.bearer_t, r.t, r.wheel_x_m[:, 0])
-            self._cache[key] = (lead, r.bearer_displacement_m, r.bearer_ids)
+            r = simulate_passage(turnout, self.traffic.vehicles[vehicle], v_bin, dt=self.s.vti_dt_s)
+            # the train runs at its own speed: the response is reused as a function of position
+            b = BogieResponse.from_passage(r)
+            self._cache[key] = BogieResponse(b.lead_x_m, b.displacement_m, b.bearer_ids, speed_kmh / 3.6)
             self.progress(f"VTI {vehicle} at {v_bin:g} km/h (stiffness state {state}): "
                           f"{time.perf_counter() - t0:.1f} s")
-        return self._cache[key]
-
-    def motion(self, turnout: Turnout, state: int, vehicle: str, speed_kmh: float):
-        """(x_lead, D, dD/dx, d2D/dx2) of a bogie response, band-limited to the logger.
-
-        The logger's anti-alias filter (Butterworth, 0.4 x its sample rate) is applied on
-        the fine VTI record before sampling: bearer accelerations are dominated by impact
-        content of hundreds of Hz, which sampled unfiltered would alias into the band the
-        double integration amplifies most. The truth deflection is band-limited the same way.
-        """
-        key = ("motion", vehicle, speed_kmh, state)
-        if key not in self._motion:
-            lead, disp, _ = self.response(turnout, state, vehicle, speed_kmh)
-            v = speed_kmh / 3.6
-            fs_rec = v / float(np.median(np.diff(lead)))
-            cutoff = 0.4 * self.s.sample_rate_hz
-            if cutoff < 0.45 * fs_rec:
-                sos = _signal.butter(4, cutoff, fs=fs_rec, output="sos")
-                disp = _signal.sosfiltfilt(sos, disp, axis=0)
-            d1 = np.gradient(disp, lead, axis=0)
-            d2 = np.gradient(d1, lead, axis=0)
-            if len(self._motion) > 64:
-                self._motion.clear()
-            self._motion[key] = (lead, disp, d1, d2)
-        return self._motion[key]
+        c = self._cache[key]
+        return BogieResponse(c.lead_x_m, c.displacement_m, c.bearer_ids, speed_kmh / 3.6)
 
     @property
     def runs(self) -> int:
         return len(self._cache)
-
-
-def _train_motion(lib: _BogieLibrary, turnout: Turnout, state: int, layout: TrainLayout, speed_kmh: float,
-                  front_x: np.ndarray, ends: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Deflection (down +, m), its rate (m/s) and acceleration (m/s^2) of the given bearer ends.
-
-    Rates are taken on the VTI's fine record grid (d/dt = v d/dx of the bogie response) and
-    then sampled, not differenced at the logger rate: a central difference at 500 Hz would
-    lose 2.4 % of the 30 Hz content that shapes the axle peaks.
-    """
-    v = speed_kmh / 3.6
-    out = np.zeros((3, len(ends), front_x.size))
-    for v_idx, name in enumerate(layout.vehicle_names):
-        lead, disp, d1, d2 = lib.motion(turnout, state, name, speed_kmh)
-        first = layout.vehicle_first_axle[v_idx]
-        for bogie_first in (first, first + 2):
-            x_lead = front_x - layout.axle_offsets_m[bogie_first]
-            for k, (b, side) in enumerate(ends):
-                for order, arr in enumerate((disp, d1, d2)):
-                    out[order, k] += np.interp(x_lead, lead, arr[:, b, side], left=0.0, right=0.0) * v**order
-    return out[0], out[1], out[2]
 
 
 def make_campaign(turnout: Turnout, traffic: Traffic, out: str | Path, settings: CampaignSettings | None = None, *,
@@ -279,7 +234,12 @@ def make_campaign(turnout: Turnout, traffic: Traffic, out: str | Path, settings:
         t_rel = np.arange(n) / fs
         front_x = x_first + v * (t_rel - s.pre_trigger_s)
         ends = [(states[state].bearer_index(c.bearer_id), c.side_index) for c in turnout.channels]
-        w, w_dot, w_ddot = _train_motion(lib, states[state], state, layout, v_kmh, front_x, ends)
+        responses = {name: lib.response(states[state], state, name, v_kmh) for name in set(layout.vehicle_names)}
+        # the logger's anti-alias filter (Butterworth at 0.4 fs) acts on the continuous motion: bearer
+        # accelerations carry impact content of hundreds of Hz that would otherwise alias into the band
+        # the double integration amplifies most; the truth deflection is band-limited the same way
+        w, w_dot, w_ddot = train_motion(responses, layout.vehicle_names, layout.vehicle_first_axle, layout.axle_offsets_m,
+                                        front_x, ends, v, cutoff_hz=0.4 * fs, orders=(0, 1, 2))
         data = {kind: [] for kind in SENSOR_KINDS}
         ids = {kind: [] for kind in SENSOR_KINDS}
         for c_idx, ch in enumerate(turnout.channels):

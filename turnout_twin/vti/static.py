@@ -298,3 +298,69 @@ def static_envelope(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray,
             scale = np.where(closed, -tb_k * (z[c] - tm.gap), 0.0).ravel()
             jac.reshape(2 * nb, 2 * nb)[rows] = g[rows] * scale[None, :]
     return StaticEnvelope(zmax, idx, jac)
+
+
+@dataclass(frozen=True)
+class ObservedResponse:
+    """One observed bearer-end displacement per load case, with its sensitivities."""
+
+    displacement_m: np.ndarray          # (cases,) z at the observed end, down positive
+    d_log_stiffness: np.ndarray | None  # (cases, n, 2) dz / d ln k_tb
+    d_gap: np.ndarray | None            # (cases, n, 2) dz / d g (void gap), m per m
+    closed: np.ndarray                  # (cases, n, 2) trackbed state per case
+
+
+def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray, observe: np.ndarray,
+                      wheel_side: np.ndarray | None = None, *,
+                      trackbed_stiffness_n_per_m: np.ndarray | None = None,
+                      void_gap_m: np.ndarray | None = None,
+                      with_sensitivity: bool = True) -> ObservedResponse:
+    """Static displacement of one bearer end per load case, and its gradient by adjoint.
+
+    What the stiffness calibration needs: many load cases (a train at the positions that
+    produce a measured peak or trough), each observed at one end. The adjoint
+    lambda = K^-1 e_obs is shared by every case with the same observed end and trackbed
+    state, so the cost is one solve per distinct (state, end), not one per bearer end.
+    With the active set fixed, K z = f + sum_closed k g e:
+    dz_o/d ln k_j = -k_j (z_j - g_j) lambda_j and dz_o/d g_j = k_j lambda_j on closed ends.
+
+    Args:
+        wheel_x_m, wheel_load_n: (cases, w) wheel positions and loads.
+        observe: (cases,) flat index b * 2 + side of the observed end.
+        void_gap_m: (n, 2) override of the void gaps.
+    """
+    tm = _as_track(track)
+    if void_gap_m is not None:
+        gap = np.broadcast_to(np.asarray(void_gap_m, float), tm.gap.shape)
+        if not np.array_equal(gap, tm.gap):
+            tm = tm.with_gap(gap)
+    tb_k = tm.tb_k if trackbed_stiffness_n_per_m is None else np.broadcast_to(
+        np.asarray(trackbed_stiffness_n_per_m, float), tm.tb_k.shape).copy()
+    res = static_response(tm, np.atleast_2d(wheel_x_m), wheel_load_n, wheel_side, trackbed_stiffness_n_per_m=tb_k)
+    z_all = res.bearer_displacement_m.reshape(len(observe), -1)
+    obs = np.asarray(observe, int)
+    z = z_all[np.arange(obs.size), obs]
+    if not with_sensitivity:
+        return ObservedResponse(z, None, None, res.closed)
+    nb = tm.n_bearers
+    bd = tm.dof_b.ravel()
+    jk = np.zeros((obs.size, 2 * nb))
+    jg = np.zeros((obs.size, 2 * nb))
+    groups: dict[bytes, list[int]] = {}
+    for c in range(obs.size):
+        groups.setdefault(res.closed[c].tobytes(), []).append(c)
+    k_flat = tb_k.ravel()
+    gap_flat = tm.gap.ravel()
+    for cases in groups.values():
+        closed = res.closed[cases[0]]
+        ends = np.unique(obs[cases])
+        rhs = np.zeros((tm.n_dof, ends.size))
+        rhs[bd[ends], np.arange(ends.size)] = 1.0
+        lam = _solve(_factor(tm, closed, tb_k), rhs)[bd]          # (2n, ends)
+        col = {int(e): i for i, e in enumerate(ends)}
+        cl = closed.ravel()
+        for c in cases:
+            lc = lam[:, col[int(obs[c])]]
+            jk[c] = np.where(cl, -k_flat * (z_all[c] - gap_flat) * lc, 0.0)
+            jg[c] = np.where(cl, k_flat * lc, 0.0)
+    return ObservedResponse(z, jk.reshape(obs.size, nb, 2), jg.reshape(obs.size, nb, 2), res.closed)

@@ -246,7 +246,18 @@ class TrackModel:
     m_band: np.ndarray             # (N, b+1) consistent mass
     crossing: Any = None
     name: str = "track"
+    preload_supported: np.ndarray | None = None  # (n, 2) preload an end would carry without a void
     _cache: dict = field(default_factory=dict, repr=False)
+
+    def with_gap(self, gap_m: np.ndarray) -> "TrackModel":
+        """A copy with other void gaps (n, 2), sharing the assembled matrices (calibration)."""
+        import dataclasses
+
+        gap = np.broadcast_to(np.asarray(gap_m, float), self.gap.shape).copy()
+        if np.any(gap < 0):
+            raise ModelError(f"{self.name}: void gap must be >= 0")
+        full = self.preload_supported if self.preload_supported is not None else self.preload
+        return dataclasses.replace(self, gap=gap, preload=np.where(gap > 0, 0.0, full), _cache={})
 
     @property
     def n_bearers(self) -> int:
@@ -403,8 +414,8 @@ class TrackModel:
         seg = np.asarray(bay_mass, float) * np.diff(xb)[:, None] / 2.0
         half_bays[:-1] += seg
         half_bays[1:] += seg
-        preload = GRAVITY_M_S2 * (mb[:, None] / 2.0 + half_bays)
-        preload = np.where(gap_arr > 0, 0.0, preload)
+        preload_supported = GRAVITY_M_S2 * (mb[:, None] / 2.0 + half_bays)
+        preload = np.where(gap_arr > 0, 0.0, preload_supported)
         return cls(
             bearer_ids=tuple(bearer_ids), bearer_x=xb, bearer_mass=mb,
             bearer_width=np.asarray(bearer_width, float), bearer_length=lb, half_gauge=a,
@@ -412,7 +423,8 @@ class TrackModel:
             ei=ei, rail_mass=mass, pad_k=pk, pad_c=np.asarray(pad_c, float),
             tb_k=np.asarray(tb_k, float).copy(), tb_c=np.asarray(tb_c, float),
             gap=gap_arr.copy(), preload=preload, dof_w=dof_w, dof_th=dof_th, dof_b=dof_b,
-            n_dof=n_dof, half_bw=hb, k_band0=k_band, m_band=m_band, crossing=crossing, name=name)
+            n_dof=n_dof, half_bw=hb, k_band0=k_band, m_band=m_band, crossing=crossing, name=name,
+            preload_supported=preload_supported)
 
     # --- pieces shared by the static and dynamic solvers -------------------------
     def stiffness_band(self, closed: np.ndarray, tb_k: np.ndarray | None = None) -> np.ndarray:
