@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from .banded import band_cholesky, band_solve_many, band_upper
 from .errors import SolverError
@@ -317,17 +318,23 @@ def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarra
                       with_sensitivity: bool = True) -> ObservedResponse:
     """Static displacement of one bearer end per load case, and its gradient by adjoint.
 
-    What the stiffness calibration needs: many load cases (a train at the positions that
-    produce a measured peak or trough), each observed at one end. The adjoint
-    lambda = K^-1 e_obs is shared by every case with the same observed end and trackbed
-    state, so the cost is one solve per distinct (state, end), not one per bearer end.
-    With the active set fixed, K z = f + sum_closed k g e:
-    dz_o/d ln k_j = -k_j (z_j - g_j) lambda_j and dz_o/d g_j = k_j lambda_j on closed ends.
+    What the stiffness calibration needs: thousands of load cases (a train at the
+    positions that produce a measured peak or trough), each observed at one end, many of
+    them lifting bearer ends off the ballast in the uplift between bogies. One factor of
+    the reference state (every end without a void bearing) serves them all: the bearer-end
+    block G of its inverse (one banded solve per end) turns a case's own trackbed state,
+    which differs from the reference at a few ends, into a Woodbury update of size the
+    number of differing ends; the active set is iterated on those small systems. The
+    adjoint lambda = K_case^-1 e_obs comes from the same update. With the active set fixed,
+    K z = f + sum_closed k g e: dz_o/d ln k_j = -k_j (z_j - g_j) lambda_j and
+    dz_o/d g_j = k_j lambda_j on closed ends.
 
     Args:
         wheel_x_m, wheel_load_n: (cases, w) wheel positions and loads.
         observe: (cases,) flat index b * 2 + side of the observed end.
         void_gap_m: (n, 2) override of the void gaps.
+    Raises:
+        SolverError: a case's active set does not settle.
     """
     tm = _as_track(track)
     if void_gap_m is not None:
@@ -336,31 +343,145 @@ def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarra
             tm = tm.with_gap(gap)
     tb_k = tm.tb_k if trackbed_stiffness_n_per_m is None else np.broadcast_to(
         np.asarray(trackbed_stiffness_n_per_m, float), tm.tb_k.shape).copy()
-    res = static_response(tm, np.atleast_2d(wheel_x_m), wheel_load_n, wheel_side, trackbed_stiffness_n_per_m=tb_k)
-    z_all = res.bearer_displacement_m.reshape(len(observe), -1)
+    x2 = np.atleast_2d(np.asarray(wheel_x_m, float))
+    p2 = np.broadcast_to(np.atleast_2d(np.asarray(wheel_load_n, float)), x2.shape)
+    nc, nw = x2.shape
+    side = _sides(wheel_side, nw)
     obs = np.asarray(observe, int)
-    z = z_all[np.arange(obs.size), obs]
-    if not with_sensitivity:
-        return ObservedResponse(z, None, None, res.closed)
     nb = tm.n_bearers
     bd = tm.dof_b.ravel()
-    jk = np.zeros((obs.size, 2 * nb))
-    jg = np.zeros((obs.size, 2 * nb))
-    groups: dict[bytes, list[int]] = {}
-    for c in range(obs.size):
-        groups.setdefault(res.closed[c].tobytes(), []).append(c)
-    k_flat = tb_k.ravel()
-    gap_flat = tm.gap.ravel()
-    for cases in groups.values():
-        closed = res.closed[cases[0]]
-        ends = np.unique(obs[cases])
-        rhs = np.zeros((tm.n_dof, ends.size))
-        rhs[bd[ends], np.arange(ends.size)] = 1.0
-        lam = _solve(_factor(tm, closed, tb_k), rhs)[bd]          # (2n, ends)
-        col = {int(e): i for i, e in enumerate(ends)}
-        cl = closed.ravel()
-        for c in cases:
-            lc = lam[:, col[int(obs[c])]]
-            jk[c] = np.where(cl, -k_flat * (z_all[c] - gap_flat) * lc, 0.0)
-            jg[c] = np.where(cl, k_flat * lc, 0.0)
-    return ObservedResponse(z, jk.reshape(obs.size, nb, 2), jg.reshape(obs.size, nb, 2), res.closed)
+    k = tb_k.ravel()
+    gap = tm.gap.ravel()
+    pre = tm.preload.ravel()
+    ref = (tm.gap <= 0.0).ravel()
+    fac = _factor(tm, ref.reshape(nb, 2), tb_k)
+    # G = bearer-end block of K_ref^-1 (symmetric), and every case's reference response there
+    cols = np.zeros((tm.n_dof, 2 * nb))
+    cols[bd, np.arange(2 * nb)] = 1.0
+    G = _solve(fac, cols)[bd]
+    dofs, vals = contact_interpolation(tm, x2.ravel(), np.tile(side, nc))
+    f = np.zeros((tm.n_dof, nc))
+    case_of = np.repeat(np.arange(nc), nw)[:, None].repeat(4, axis=1)
+    np.add.at(f, (dofs, case_of), vals * p2.reshape(-1, 1))
+    extra_ref = np.where(ref, k * gap, pre)
+    f[bd] += extra_ref[:, None]
+    Z0 = np.ascontiguousarray(_solve(fac, f)[bd].T)            # (cases, 2n)
+    z, lam, closed_all, ok = _cases_kernel(G, Z0, obs, k, gap, pre, ref, MAX_ACTIVE_SET_ITERATIONS,
+                                           bool(with_sensitivity))
+    if not ok:
+        raise SolverError(f"{tm.name}: bilinear trackbed active set did not settle "
+                          f"in {MAX_ACTIVE_SET_ITERATIONS} iterations")
+    shape = (nc, nb, 2)
+    if not with_sensitivity:
+        return ObservedResponse(z, None, None, closed_all.reshape(shape))
+    zc_all = _case_displacements(G, Z0, closed_all, ref, k, gap, pre)
+    jk = np.where(closed_all, -k * (zc_all - gap) * lam, 0.0)
+    jg = np.where(closed_all, k * lam, 0.0)
+    return ObservedResponse(z, jk.reshape(shape), jg.reshape(shape), closed_all.reshape(shape))
+
+
+def _case_displacements(G, Z0, closed_all, ref, k, gap, pre) -> np.ndarray:
+    """Bearer-end displacements of every case in its own trackbed state (cases, 2n)."""
+    out = Z0.copy()
+    for c in np.flatnonzero(np.any(closed_all != ref, axis=1)):
+        out[c] = _woodbury_case(G, Z0[c], closed_all[c], ref, k, gap, pre)[0]
+    return out
+
+
+@njit(cache=True)
+def _cases_kernel(G, Z0, obs, k, gap, pre, ref, max_iter, with_lam):
+    """Active-set iteration of every case by Woodbury updates of the reference inverse."""
+    nc, n2 = Z0.shape
+    z = np.empty(nc)
+    lam = np.zeros((nc, n2)) if with_lam else np.zeros((1, 1))
+    closed_all = np.empty((nc, n2), np.bool_)
+    for c in range(nc):
+        closed = ref.copy()
+        zc = Z0[c].copy()
+        settled = False
+        for _ in range(max_iter):
+            new = np.empty(n2, np.bool_)
+            for j in range(n2):
+                if ref[j]:
+                    new[j] = k[j] * (zc[j] - gap[j]) + pre[j] > 0.0
+                else:
+                    new[j] = k[j] * (zc[j] - gap[j]) > 0.0
+            same = True
+            for j in range(n2):
+                if new[j] != closed[j]:
+                    same = False
+                    break
+            if same:
+                settled = True
+                break
+            closed = new
+            zc = _woodbury_nb(G, Z0[c], closed, ref, k, gap, pre, False)
+        if not settled:
+            return z, lam, closed_all, False
+        closed_all[c] = closed
+        z[c] = zc[obs[c]]
+        if with_lam:
+            lam[c] = _woodbury_nb(G, G[:, obs[c]].copy(), closed, ref, k, gap, pre, True)
+    return z, lam, closed_all, True
+
+
+@njit(cache=True)
+def _woodbury_nb(G, y_ref, closed, ref, k, gap, pre, is_column):
+    n2 = y_ref.size
+    m = 0
+    for j in range(n2):
+        if closed[j] != ref[j]:
+            m += 1
+    if m == 0:
+        return y_ref.copy()
+    S = np.empty(m, np.int64)
+    i = 0
+    for j in range(n2):
+        if closed[j] != ref[j]:
+            S[i] = j
+            i += 1
+    y = y_ref.copy()
+    if not is_column:
+        for a in range(m):
+            j = S[a]
+            new_extra = k[j] * gap[j] if closed[j] else pre[j]
+            old_extra = k[j] * gap[j] if ref[j] else pre[j]
+            d = new_extra - old_extra
+            if d != 0.0:
+                for r in range(n2):
+                    y[r] += G[r, j] * d
+    small = np.empty((m, m))
+    rhs = np.empty(m)
+    for a in range(m):
+        sa = 1.0 if closed[S[a]] else -1.0
+        for b in range(m):
+            small[a, b] = G[S[a], S[b]]
+        small[a, a] += 1.0 / (sa * k[S[a]])
+        rhs[a] = y[S[a]]
+    w = np.linalg.solve(small, rhs)
+    for r in range(n2):
+        acc = 0.0
+        for a in range(m):
+            acc += G[r, S[a]] * w[a]
+        y[r] -= acc
+    return y
+
+
+def _woodbury_case(G: np.ndarray, y_ref: np.ndarray, closed: np.ndarray, ref: np.ndarray, k: np.ndarray,
+                   gap: np.ndarray, pre: np.ndarray, rhs_is_column: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Bearer-end response of a case whose trackbed state `closed` differs from `ref`.
+
+    K_case = K_ref + sum_j s_j k_j e_j e_j^T (s = +1 where an end closes, -1 where it
+    opens); the support load changes by the difference of where(closed, k g, preload).
+    For an adjoint column (rhs_is_column) the load does not change.
+    """
+    S = np.flatnonzero(closed != ref)
+    if S.size == 0:
+        return y_ref, S
+    s = np.where(closed[S], 1.0, -1.0)
+    y = y_ref
+    if not rhs_is_column:
+        d_extra = np.where(closed[S], k[S] * gap[S], pre[S]) - np.where(ref[S], k[S] * gap[S], pre[S])
+        y = y_ref + G[:, S] @ d_extra
+    small = np.diag(1.0 / (s * k[S])) + G[np.ix_(S, S)]
+    return y - G[:, S] @ np.linalg.solve(small, y[S]), S
