@@ -90,6 +90,42 @@ def _make_campaign(args: argparse.Namespace) -> Any:
             "size_mb": round(size / 1e6, 2), "wall_time_s": round(c.wall_time_s, 2)}
 
 
+def _estimate_stiffness(args: argparse.Namespace) -> Any:
+    from turnout_twin.config import bundled_names, load_turnout, load_vehicle
+    from turnout_twin.stiffness.calibrate import CalibrationSettings
+    from turnout_twin.stiffness.estimate import estimate_stiffness
+
+    turnout = load_turnout(args.turnout or _turnout_of_bag(args.bag))
+    vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
+    settings = CalibrationSettings(dynamic=not args.static)
+    try:
+        est = estimate_stiffness(args.bag, turnout, vehicles, settings=settings, calibrate_on=args.calibrate_on)
+    except ValueError as exc:
+        raise CliError(str(exc)) from exc
+    out = est.to_json_dict()
+    if not args.json:
+        flagged = [f"{r['id']}-{r['side']}" for r in out["bearers"] if r["void_suspected"]]
+        print(f"{out['passages_used']} passages; calibrated model vs measured displacement: "
+              f"{out['mean_abs_displacement_error_pct']:.2f} % mean error; void suspected: {flagged or 'none'}",
+              file=sys.stderr)
+    return out
+
+
+def _turnout_of_bag(bag: str) -> str:
+    """The turnout a bag was recorded on: its truth.json or the frame_id of its first sensor block."""
+    import json as _json
+    from pathlib import Path
+
+    from turnout_twin.bags import read_bag
+
+    truth = Path(bag) / "truth.json"
+    if truth.is_file():
+        return _json.loads(truth.read_text())["turnout"]
+    for m in read_bag(bag, names={"geophone/raw", "accelerometer/raw"}):
+        return m.decode().header.frame_id
+    raise CliError(f"{bag}: no sensor data to tell the turnout from; pass --turnout")
+
+
 def _validate_config(args: argparse.Namespace) -> Any:
     from turnout_twin.config import load_traffic, load_turnout, load_vehicle
     loader = {"turnout": load_turnout, "vehicle": load_vehicle, "traffic": load_traffic}[args.kind]
@@ -156,10 +192,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dip-length-m", type=float, metavar="L", help="dip length, m (total angle 4D/L)")
     _add_json(p)
 
-    p = add("estimate-stiffness", "back-calculate per-bearer trackbed stiffness from the passages in a bag",
-            _not_landed(5, "the stiffness back-calculation"))
+    p = add("estimate-stiffness", "back-calculate per-bearer trackbed stiffness from the passages in a bag "
+            "(calibration + Kalman tracking)", _estimate_stiffness)
     p.add_argument("bag", metavar="BAG")
     _add_turnout(p)
+    p.add_argument("--static", action="store_true", help="quasi-static model only (no dynamic correction; faster)")
+    p.add_argument("--calibrate-on", type=int, metavar="N", help="calibrate on the first N passages (default all)")
     _add_json(p)
 
     p = add("forecast", "iterative ballast settlement and crossing degradation forecast",

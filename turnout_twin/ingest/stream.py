@@ -106,6 +106,8 @@ class SensorStream:
 
     def flush(self) -> list[PassageWindow]:
         """End of stream: close an open train with whatever data there is."""
+        if self.fs is None:  # never saw a block
+            return []
         out = self._detect()
         if self._train_start is not None:
             out += self._close_train(forced=True)

@@ -62,6 +62,17 @@ class StiffnessTracker:
         self._reference = self._ekf.x.copy()
         self._reference_var = np.diag(self._ekf.P).copy()
 
+    @classmethod
+    def from_prior(cls, bearer_ids: Sequence[str], x_m: np.ndarray, log_k: np.ndarray, covariance: np.ndarray,
+                   settings: TrackerSettings | None = None) -> StiffnessTracker:
+        """A tracker whose prior is a full Gaussian on ln k (e.g. first estimate + smoothness prior)."""
+        t = cls(tuple(bearer_ids), np.asarray(x_m), np.exp(np.asarray(log_k)), settings or TrackerSettings())
+        t._ekf.x = np.asarray(log_k, float).ravel().copy()
+        t._ekf.P = np.asarray(covariance, float).copy()
+        t._reference = t._ekf.x.copy()
+        t._reference_var = np.diag(t._ekf.P).copy()
+        return t
+
     def _correlation(self, length: float) -> np.ndarray:
         n = len(self.bearer_ids)
         if length <= 0:
@@ -97,7 +108,7 @@ class StiffnessTracker:
 
     # --- filter ---------------------------------------------------------------------------------
     def update(self, passage_id: str, log_deflection: np.ndarray, log_std: np.ndarray, model: MeasurementModel,
-               observed_ends: Sequence[tuple[int, int]] = ()) -> bool:
+               observed_ends: Sequence[tuple[int, int]] = (), *, iterations: int = 1) -> bool:
         """Fuse one passage. Returns False (and changes nothing) if its id was fused before.
 
         Args:
@@ -105,6 +116,7 @@ class StiffnessTracker:
             log_std: (m,) their standard deviations (ln units); floored at settings.measurement_floor.
             model: ln k -> (predicted ln deflections (m,), Jacobian (m, 2n)).
             observed_ends: (bearer index, side index) measured by this passage.
+            iterations: > 1 for an iterated EKF update (relinearised at the new mean).
         """
         if passage_id in self.passages:
             return False
@@ -122,7 +134,24 @@ class StiffnessTracker:
             return cache[key]
 
         r = np.maximum(np.asarray(log_std, float), self.settings.measurement_floor) ** 2
-        self._ekf.update(z, HJacobian=lambda x: evaluate(x)[1], Hx=lambda x: evaluate(x)[0], R=np.diag(r))
+        R = np.diag(r)
+        if iterations <= 1:
+            self._ekf.update(z, HJacobian=lambda x: evaluate(x)[1], Hx=lambda x: evaluate(x)[0], R=R)
+        else:
+            # iterated EKF (Gauss-Newton on the posterior mode): relinearise at the updated
+            # mean; the first passages move ln k far from a first estimate
+            x0, P0 = self._ekf.x.copy(), self._ekf.P.copy()
+            xi = x0.copy()
+            for _ in range(iterations):
+                hx, H = evaluate(xi)
+                S = H @ P0 @ H.T + R
+                K = P0 @ H.T @ np.linalg.inv(S)
+                xi = x0 + K @ (z - hx - H @ (x0 - xi))
+            hx, H = evaluate(xi)
+            K = P0 @ H.T @ np.linalg.inv(H @ P0 @ H.T + R)
+            I_KH = np.eye(x0.size) - K @ H
+            self._ekf.x = xi
+            self._ekf.P = I_KH @ P0 @ I_KH.T + K @ R @ K.T
         for b, s in observed_ends:
             self.observed[b, s] = True
         pred, _ = model(self._ekf.x)

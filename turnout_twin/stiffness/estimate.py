@@ -1,0 +1,218 @@
+"""Back-calculation of trackbed stiffness from a bag (`turnout-twin estimate-stiffness`).
+
+The whole offline chain, ROS-free: bag -> sensor streams -> passages (ingest) ->
+calibration of all passages (stiffness.calibrate) -> the Kalman tracker run passage by
+passage from the first estimate (stiffness.tracker), which gives the reported state: the
+mean and standard deviation of ln k per bearer end after the last passage, flags for voids
+and significant changes, and the history of every end's estimate.
+
+The tracker's prior is the calibration's own prior (BOEF first estimate, the interpolation
+prior of unmeasured ends, suspected voids kept out of it) written as a Gaussian; its
+measurement model is the calibrated quasi-static model with the calibration's dynamic
+correction for the passage's consist. Without a change during the bag, the tracker ends
+where the batch calibration is; with one, it follows it (the batch fit averages).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from turnout_twin.bags import BagError, read_bag, sensor_block_array, stamp_ns
+from turnout_twin.config import SIDES, Turnout, Vehicle
+from turnout_twin.ingest.passage import PassageError, PassageParams, analyse_passage
+from turnout_twin.ingest.stream import SensorStream, StreamError
+from turnout_twin.interfaces import SENSOR_KINDS
+from turnout_twin.stiffness.calibrate import (CalibrationResult, CalibrationSettings, _regularisation, calibrate,
+                                              calibration_track)
+from turnout_twin.stiffness.measurements import PassageData, build_measurements, predict
+from turnout_twin.stiffness.tracker import StiffnessTracker, TrackerSettings
+
+
+@dataclass
+class BagPassages:
+    """Passages found in a bag and what was rejected on the way (counted, with reasons)."""
+
+    passages: list[PassageData]
+    rejected: list[str] = field(default_factory=list)
+    blocks: int = 0
+    bad_blocks: int = 0
+
+
+def passages_from_bag(bag: str | Path, turnout: Turnout, vehicles: dict[str, Vehicle], *,
+                      params: PassageParams | None = None, say: Callable[[str], None] | None = None) -> BagPassages:
+    """Detect and analyse every passage in a bag. Bad blocks and windows are reported, not fatal.
+
+    Raises:
+        BagError: the bag cannot be opened.
+    """
+    say = say or (lambda m: None)
+    streams = {kind: SensorStream(kind) for kind in SENSOR_KINDS}
+    chans = {c.id: c for c in turnout.channels}
+    x_of = {c.id: float(turnout.bearer_x_m[c.bearer_index]) for c in turnout.channels}
+    out = BagPassages([])
+
+    def analyse(windows):
+        for w in windows:
+            try:
+                p = analyse_passage(w, chans, x_of, vehicles, turnout_id=turnout.name, params=params)
+            except PassageError as exc:
+                out.rejected.append(f"passage window at {w.t0_ns} ns: {exc}")
+                continue
+            out.passages.append(PassageData.from_passage(p))
+            say(f"passage {p.passage_id}: {p.speed_m_per_s * 3.6:.1f} km/h, {p.axle_offsets_m.size} axles, "
+                f"{sum(s != 'ok' for s in p.channel_status)} channels not used")
+
+    def on_error(err: BagError) -> None:
+        out.rejected.append(str(err))
+
+    for m in read_bag(bag, names=set(SENSOR_KINDS.values()), on_error=on_error):
+        out.blocks += 1
+        try:
+            msg = m.decode()
+            data = sensor_block_array(msg)
+            analyse(streams[msg.sensor_kind].add_block(stamp_ns(msg.header.stamp), msg.sample_rate_hz,
+                                                       list(msg.channel_ids), data))
+        except (BagError, StreamError, ValueError, KeyError) as exc:
+            out.bad_blocks += 1
+            out.rejected.append(f"{m.topic} @ {m.stamp_ns} ns: {exc}")
+    for s in streams.values():
+        analyse(s.flush())
+    return out
+
+
+@dataclass
+class StiffnessEstimate:
+    """The reported state (JSON via to_json_dict)."""
+
+    turnout: Turnout
+    calibration: CalibrationResult
+    tracker: StiffnessTracker
+    track_ids: tuple[str, ...]
+    history: list[dict]
+    bag: BagPassages
+    wall_time_s: float
+
+    def rows(self) -> list[dict]:
+        """Per bearer end: the calibrated stiffness (batch fit of all passages, the back-calculation)
+        with its standard deviation, and the tracker's state after the last passage."""
+        cal, tr = self.calibration, self.tracker
+        k_cal = np.exp(cal.log_k)
+        k_cal_sd = np.sqrt((np.exp(cal.log_k_std ** 2) - 1.0) * np.exp(2 * cal.log_k + cal.log_k_std ** 2))
+        voids = tr.void_flags() | cal.void_candidates
+        changes = tr.change_flags()
+        out = []
+        for b_t, bid in enumerate(self.turnout.bearer_ids):
+            b = self.track_ids.index(bid)
+            for s, side in enumerate(SIDES):
+                out.append({"id": bid, "side": side, "x_m": float(self.turnout.bearer_x_m[b_t]),
+                            "stiffness_kn_per_mm": float(k_cal[b, s] / 1e6),
+                            "std_kn_per_mm": float(k_cal_sd[b, s] / 1e6), "log_std": float(cal.log_k_std[b, s]),
+                            "observed": bool(cal.observed[b, s]), "void_suspected": bool(voids[b, s]),
+                            "void_gap_estimate_mm": float(cal.gap_m[b, s] * 1e3) if cal.void_candidates[b, s] else 0.0,
+                            "void_gap_std_mm": float(cal.gap_std_m[b, s] * 1e3) if cal.void_candidates[b, s] else 0.0,
+                            "first_estimate_kn_per_mm": float(np.exp(cal.boef_log_k[b, s]) / 1e6),
+                            "composite_stiffness_kn_per_mm": float(cal.composite_n_per_m[b, s] / 1e6),
+                            "tracked_stiffness_kn_per_mm": float(tr.stiffness_n_per_m[b, s] / 1e6),
+                            "tracked_std_kn_per_mm": float(tr.stiffness_std_n_per_m[b, s] / 1e6),
+                            "tracked_log_std": float(tr.log_std[b, s]), "change_flagged": bool(changes[b, s])})
+        return out
+
+    def to_json_dict(self) -> dict:
+        return {"turnout": self.turnout.name, "passages_used": len(self.tracker.passages),
+                "bearers": self.rows(),
+                "mean_abs_displacement_error_pct": float(self.calibration.mean_abs_error_pct),
+                "first_estimate_displacement_error_pct": float(self.calibration.mean_abs_error_pct_first),
+                "passages": self.history, "rejected": self.bag.rejected, "bad_blocks": self.bag.bad_blocks,
+                "calibration_wall_time_s": float(self.calibration.wall_time_s), "wall_time_s": float(self.wall_time_s)}
+
+
+def tracker_from_calibration(cal: CalibrationResult, settings: CalibrationSettings,
+                             tracker_settings: TrackerSettings | None = None) -> StiffnessTracker:
+    """A tracker whose prior is the calibration's: first estimate + interpolation prior, as a Gaussian."""
+    reg = _regularisation(cal.observed, settings, cal.void_candidates)
+    n2 = cal.log_k.size
+    info = reg.T @ reg + np.eye(n2) / settings.prior_log_std ** 2
+    cov = np.linalg.inv(info)
+    # the prior mean solves the same prior alone: the first estimate where measured, and
+    # the interpolation between first estimates elsewhere
+    mean = cov @ (np.eye(n2) / settings.prior_log_std ** 2) @ cal.boef_log_k.ravel()
+    return StiffnessTracker.from_prior(cal.bearer_ids, cal.x_m, mean.reshape(-1, 2), cov, tracker_settings)
+
+
+def track_passages(tracker: StiffnessTracker, cal: CalibrationResult, passages: Sequence[PassageData], tm,
+                   channel_end: dict[str, int], *, iterations: int = 3, reference_after: int | None = None,
+                   say: Callable[[str], None] | None = None) -> list[dict]:
+    """Fuse passages one by one; returns a history row per passage.
+
+    Args:
+        reference_after: after this many passages the tracker's state becomes the reference
+            that change flags compare against (a first estimate is too uncertain to flag from).
+    """
+    say = say or (lambda m: None)
+    corr_of = {}
+    for m, c in zip(cal.measurements, cal.dynamic_log_ratio):
+        corr_of[(m.vehicle_types, m.direction)] = {(cid, g.vehicle_type, g.axle_in_vehicle, g.role): ci
+                                                   for cid, g, ci in zip(m.channel_ids, m.groups, c)}
+    history = []
+    for p in passages:
+        try:
+            m = build_measurements([p], tm, channel_end)
+        except ValueError as exc:
+            tracker.skip_passage()
+            history.append({"id": p.passage_id, "time_ns": p.time_ns, "used": False, "reason": str(exc)})
+            continue
+        table = corr_of.get((m.vehicle_types, m.direction), {})
+        corr = np.array([table.get((cid, g.vehicle_type, g.axle_in_vehicle, g.role), 0.0)
+                         for cid, g in zip(m.channel_ids, m.groups)])
+        z = m.log_value - corr
+
+        def model(x, m=m):
+            ln_d, jk, _ = predict(m, tm, x)
+            return ln_d, jk
+
+        ends = sorted({divmod(int(e), 2) for e in m.ends})
+        used = tracker.update(p.passage_id, z, m.log_std, model, ends, iterations=iterations)
+        history.append({"id": p.passage_id, "time_ns": p.time_ns, "used": bool(used),
+                        "speed_kmh": round(p.speed_m_per_s * 3.6, 2), "groups": len(m.ends),
+                        "displacement_error_pct": round(tracker.last_error_pct, 3),
+                        "stiffness_kn_per_mm": {f"{tracker.bearer_ids[b]}-{SIDES[s]}": round(
+                            float(tracker.stiffness_n_per_m[b, s] / 1e6), 3) for b, s in ends}})
+        say(f"tracked {p.passage_id}: model error {tracker.last_error_pct:.2f} %")
+        if reference_after is not None and len(history) == reference_after:
+            tracker.clear_flags()
+    return history
+
+
+def estimate_stiffness(bag: str | Path, turnout: Turnout, vehicles: dict[str, Vehicle], *,
+                       settings: CalibrationSettings | None = None, tracker_settings: TrackerSettings | None = None,
+                       calibrate_on: int | None = None, progress: Callable[[str], None] | None = None
+                       ) -> StiffnessEstimate:
+    """Passages of a bag -> calibrated, tracked trackbed stiffness.
+
+    Args:
+        calibrate_on: calibrate on the first N passages only (default all); the tracker
+            always runs over all of them.
+
+    Raises:
+        BagError: unreadable bag. ValueError: no usable passage.
+    """
+    say = progress or (lambda m: print(f"[estimate-stiffness] {m}", file=sys.stderr, flush=True))
+    t0 = time.perf_counter()
+    s = settings or CalibrationSettings()
+    found = passages_from_bag(bag, turnout, vehicles, say=say)
+    if not found.passages:
+        raise ValueError(f"{bag}: no usable passage ({len(found.rejected)} rejected: "
+                         f"{found.rejected[0] if found.rejected else 'no sensor data'})")
+    passages = sorted(found.passages, key=lambda p: p.time_ns)
+    cal = calibrate(turnout, passages[:calibrate_on] if calibrate_on else passages, vehicles, settings=s, progress=say)
+    _, tm, channel_end = calibration_track(turnout, s.approach_m)
+    tracker = tracker_from_calibration(cal, s, tracker_settings)
+    # change flags compare against the state after the calibration passages (or the first half)
+    reference_after = calibrate_on if calibrate_on else max(1, len(passages) // 2)
+    history = track_passages(tracker, cal, passages, tm, channel_end, reference_after=reference_after, say=say)
+    return StiffnessEstimate(turnout, cal, tracker, tm.bearer_ids, history, found, time.perf_counter() - t0)
