@@ -25,6 +25,10 @@ import numpy as np
 from turnout_twin.ingest.passage import PassageWindow
 
 
+#: frames between refreshes of the per-channel noise floor (1 s at 0.1 s frames)
+FLOOR_UPDATE_FRAMES = 10
+
+
 class StreamError(ValueError):
     """A block that cannot be placed in the stream; says which and why."""
 
@@ -58,6 +62,7 @@ class SensorStream:
         self._stamps: dict[str, int] = {}        # per channel: last block stamp
         self._frame = 0                          # next frame to evaluate
         self._floors: dict[str, deque] = {}
+        self._floor = np.zeros(0)                # cached per-channel noise floor
         self._train_start: int | None = None     # first active frame of the open train
         self._last_active: int | None = None
         self.windows_emitted = 0
@@ -143,16 +148,16 @@ class SensorStream:
             with warnings.catch_warnings():  # all-NaN rows (a channel not yet seen) are expected
                 warnings.simplefilter("ignore", RuntimeWarning)
                 rms = np.where(finite, np.sqrt(np.nanmean(seg ** 2, axis=1)), np.nan)
-            active = 0
-            for r, cid in enumerate(self.channels):
-                if not finite[r]:
-                    continue
-                hist = self._floors[cid]
-                floor = float(np.median(hist)) if len(hist) >= 10 else None
-                is_active = floor is not None and rms[r] > self.p.threshold * max(floor, 1e-15)
-                active += bool(is_active)
-                if not is_active and (self._train_start is None):
-                    hist.append(float(rms[r]))
+            if self._frame % FLOOR_UPDATE_FRAMES == 0 or self._floor.size != len(self.channels):
+                # medians of the quiet history, refreshed once a second: the floor moves slowly
+                self._floor = np.array([float(np.median(self._floors[c])) if len(self._floors[c]) >= 10 else np.nan
+                                        for c in self.channels])
+            with np.errstate(invalid="ignore"):
+                is_active = finite & (rms > self.p.threshold * np.maximum(self._floor, 1e-15))
+            active = int(is_active.sum())
+            if self._train_start is None:
+                for r in np.flatnonzero(finite & ~is_active):
+                    self._floors[self.channels[r]].append(float(rms[r]))
             if active >= self.p.min_active_channels:
                 if self._train_start is None:
                     self._train_start = self._frame

@@ -1,0 +1,83 @@
+"""Benchmark of the stiffness stage (issue 5), run on demand: `make bench` or directly.
+
+Prints, on the bundled demo campaign (uk_56e1_1in13_usp with 25 m approach track):
+- the Kalman filter update per passage (iterated EKF, 3 linearisations, and plain EKF),
+  with the bearer-end count; target <= 0.5 s for 60 bearers (120 ends);
+- the full calibration wall time; target <= 30 s;
+- the model evaluation (all load cases of one passage, with sensitivities) against a
+  straightforward baseline measured in the same run: static_response for the cases plus
+  one full static_sensitivity per case's active set, as the ratio baseline / twin.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from turnout_twin.config import bundled_names, load_turnout, load_vehicle
+from turnout_twin.stiffness.calibrate import CalibrationSettings, calibrate, calibration_track
+from turnout_twin.stiffness.estimate import passages_from_bag, track_passages, tracker_from_calibration
+from turnout_twin.stiffness.measurements import build_measurements, predict
+
+BAG = Path(__file__).resolve().parents[1] / "bags" / "demo_uk_site"
+
+
+def baseline_predict(m, tm, log_k):
+    """Every case solved by static_response, sensitivities by static_sensitivity per case."""
+    from turnout_twin.vti import static_response, static_sensitivity
+
+    k = np.exp(log_k).reshape(tm.tb_k.shape)
+    res = static_response(tm, m.wheel_x_m, m.wheel_load_n, m.wheel_side, trackbed_stiffness_n_per_m=k)
+    z = res.bearer_displacement_m.reshape(len(m.observe), -1)[np.arange(len(m.observe)), m.observe]
+    jac = np.empty((len(m.observe), k.size))
+    for c in range(len(m.observe)):
+        sens = static_sensitivity(tm, m.wheel_x_m[c], m.wheel_load_n[c], m.wheel_side, trackbed_stiffness_n_per_m=k)
+        jac[c] = sens.jacobian.reshape(k.size, k.size)[m.observe[c]]
+    return z, jac
+
+
+def main() -> None:
+    t = load_turnout("uk_56e1_1in13_usp")
+    vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
+    found = passages_from_bag(BAG, t, vehicles)
+    passages = sorted(found.passages, key=lambda p: p.time_ns)
+    s = CalibrationSettings()
+    t0 = time.perf_counter()
+    cal = calibrate(t, passages, vehicles, settings=s)
+    t_cal = time.perf_counter() - t0
+    _, tm, ends = calibration_track(t, s.approach_m)
+    n_ends = tm.tb_k.size
+    timings = {}
+    for it in (3, 1):
+        tracker = tracker_from_calibration(cal, s)
+        t0 = time.perf_counter()
+        track_passages(tracker, cal, passages, tm, ends, iterations=it)
+        timings[it] = (time.perf_counter() - t0) / len(passages)
+    m = build_measurements(passages[:1], tm, ends)
+    lk = cal.log_k.ravel()
+    predict(m, tm, lk)  # warm
+    t0 = time.perf_counter()
+    for _ in range(3):
+        predict(m, tm, lk)
+    t_twin = (time.perf_counter() - t0) / 3
+    n_base = 60  # the baseline is slow: time a subset of cases and scale
+    sub = type(m)(**{**m.__dict__, "wheel_x_m": m.wheel_x_m[:n_base], "wheel_load_n": m.wheel_load_n[:n_base],
+                     "observe": m.observe[:n_base]})
+    t0 = time.perf_counter()
+    baseline_predict(sub, tm, lk)
+    t_base = (time.perf_counter() - t0) / n_base * len(m.observe)
+    print(f"turnout {t.name}: {tm.n_bearers} bearers in the model ({n_ends} ends), {len(passages)} passages, "
+          f"{len(m.observe)} load cases per passage")
+    print(f"filter update per passage: {timings[3]:.2f} s (iterated EKF, 3 linearisations), "
+          f"{timings[1]:.2f} s (EKF) for {n_ends} ends; per 120 ends (scaled linearly): "
+          f"{timings[1] * 120 / n_ends:.2f} s EKF; target <= 0.5 s for 120 ends")
+    print(f"full calibration of the demo campaign: {t_cal:.1f} s (target <= 30 s); "
+          f"displacement error {cal.mean_abs_error_pct:.2f} %")
+    print(f"model evaluation with sensitivities, one passage: twin {t_twin * 1e3:.0f} ms, baseline "
+          f"{t_base:.1f} s (static_response + static_sensitivity per case, {n_base} cases timed): "
+          f"ratio {t_base / t_twin:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
