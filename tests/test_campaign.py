@@ -77,6 +77,21 @@ def test_bag_and_truth_contract(uk_campaign):
     assert c.vti_runs <= 2 * 3
 
 
+def test_scans_carry_the_damage_models_crossing_change(uk_campaign):
+    """The last scan series is the first lowered by the seed 003 change the truth records."""
+    from turnout_twin.ingest.crossing import CrossingTracker
+    from turnout_twin.nodes.convert import profile_section
+
+    t, tr, s, c = uk_campaign
+    tracker = CrossingTracker(series_gap_s=600.0)
+    for m in read_bag(c.bag, names={"profile/scan"}):
+        tracker.add(profile_section(m.decode()))
+    state = tracker.state()
+    d = c.truth["crossing_change_mm"] * 1e-3
+    assert 0 < d < 1e-4  # microns in an hour: 264 axles on a new crossing
+    assert state.max_vertical_change_m == pytest.approx(-d, rel=0.02)
+
+
 def test_geophone_chain_recovers_truth(uk_campaign):
     t, tr, s, c = uk_campaign
     err = _check_recovery(t, tr, c, "geophone", s)

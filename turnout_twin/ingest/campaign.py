@@ -12,10 +12,13 @@ offset, noise, clipping, short dropouts and dead channels at configurable rates,
 written as SensorBlock messages. CALIPRI scans of the crossing are written at the start,
 at `scan_interval_h` and at the end.
 
-PLACEHOLDER (until the damage model of issue 6 drives it): the crossing degradation in the
-scans is a fixed lowering rate per MGT times a Gaussian basis around the transition
-(`placeholder_lowering_mm_per_mgt`). It is only there so the profile path has a changing
-crossing to measure; it is not a prediction.
+The crossing in the scans degrades by the twin's damage model (turnout_twin.damage, seed
+003 eqs. 1-5 with the turnout's damage parameters): after every train the change d grows
+by g(N, Q) (d_ref(N + axles) - d_ref(N)) per vehicle type, Q the 250 Hz low-passed peak
+contact force of that vehicle's VTI bogie passage, N the axles since the crossing was new
+(`crossing_age_axles` at the start), and the sections are lowered by d x the damage
+model's basis around the transition. Over a campaign of hours this is microns: the truth
+records it (`crossing_change_mm`).
 """
 from __future__ import annotations
 
@@ -33,7 +36,9 @@ from turnout_twin.bags import BagWriter, profile_scan, sensor_block
 from turnout_twin.config import SIDES, Traffic, Turnout
 from turnout_twin.ingest import sensors
 from turnout_twin.ingest.calipri import parse_time_ns
-from turnout_twin.ingest.crossing import NominalCrossing, nominal_crossing_sections
+from turnout_twin.damage.crossing import crossing_increment, load_factor, raised_cosine_basis
+from turnout_twin.damage.params import damage_params
+from turnout_twin.ingest.crossing import NominalCrossing, equivalent_dip, nominal_crossing_sections, wheel_trajectory
 from turnout_twin.ingest.trains import train_layout
 from turnout_twin.interfaces import PROFILE_SCAN, SENSOR_KINDS
 from turnout_twin.vti.train import BogieResponse, train_motion
@@ -97,7 +102,7 @@ class CampaignSettings:
     dead_channels: tuple[str, ...] = ()
     scan_interval_h: float | None = None   # default: scans at the start and the end only
     scan_positions_m: tuple[float, ...] = tuple(np.round(np.arange(-0.10, 0.801, 0.05), 3))  # seed 003: 50 mm
-    placeholder_lowering_mm_per_mgt: float = 0.05   # PLACEHOLDER crossing degradation (module doc)
+    crossing_age_axles: float = 0.0        # axle passages the crossing has carried before the campaign
     change: StiffnessChange | None = None
     storage: str = "mcap"
 
@@ -149,11 +154,11 @@ class _BogieLibrary:
             r = simulate_passage(turnout, self.traffic.vehicles[vehicle], v_bin, dt=self.s.vti_dt_s)
             # the train runs at its own speed: the response is reused as a function of position
             b = BogieResponse.from_passage(r)
-            self._cache[key] = BogieResponse(b.lead_x_m, b.displacement_m, b.bearer_ids, speed_kmh / 3.6)
+            self._cache[key] = b
             self.progress(f"VTI {vehicle} at {v_bin:g} km/h (stiffness state {state}): "
                           f"{time.perf_counter() - t0:.1f} s")
         c = self._cache[key]
-        return BogieResponse(c.lead_x_m, c.displacement_m, c.bearer_ids, speed_kmh / 3.6)
+        return BogieResponse(c.lead_x_m, c.displacement_m, c.bearer_ids, speed_kmh / 3.6, c.peak_contact_force_lp250_n)
 
     @property
     def runs(self) -> int:
@@ -205,13 +210,18 @@ def make_campaign(turnout: Turnout, traffic: Traffic, out: str | Path, settings:
     scan_times.append(s.hours * 3600.0 + s.pre_trigger_s + 10.0)
     scans_done = 0
 
+    dmg = damage_params(turnout)
+    geom = NominalCrossing()
+    transition = float(equivalent_dip(*wheel_trajectory(nominal_crossing_sections(s.scan_positions_m, geometry=geom)))[2])
+    crossing = {"axles": float(s.crossing_age_axles), "change_m": 0.0}
+
     def write_scans(t_s: float, mgt: float) -> None:
         ns = t_start_ns + int(t_s * 1e9)
-        lower = s.placeholder_lowering_mm_per_mgt * 1e-3 * mgt
-        geom = NominalCrossing()
+        d = crossing["change_m"]
         secs = nominal_crossing_sections(
             s.scan_positions_m, geometry=geom, time_ns=ns, turnout_id=turnout.name,
-            lowering=lambda rail, x: lower * math.exp(-((x - 0.35) / 0.15) ** 2))
+            lowering=lambda rail, x: d * float(raised_cosine_basis(
+                x, transition + dmg.basis.centre_from_transition_m, dmg.basis.half_width_m)))
         for k, sec in enumerate(secs):
             writer.write(PROFILE_SCAN, profile_scan(stamp_ns=ns + k * 1_000_000, turnout_id=turnout.name, rail=sec.rail,
                                                     position_m=sec.position_m, y_m=sec.y_m, z_m=sec.z_m),
@@ -273,6 +283,11 @@ def make_campaign(turnout: Turnout, traffic: Traffic, out: str | Path, settings:
                                                               channel_ids=ids[kind], sample_rate_hz=fs,
                                                               data=arr[:, j:j + nb]), stamp)
         total_mgt += layout.gross_tonnes / 1e6
+        for name in layout.vehicle_names:  # damage model: each vehicle's 4 axles at its own impact force
+            q = responses[name].peak_contact_force_lp250_n
+            g = float(load_factor(crossing["axles"], q, dmg.crossing))
+            crossing["change_m"] += crossing_increment(crossing["axles"], 4.0, g, dmg.crossing)
+            crossing["axles"] += 4.0
         truth_passages.append({
             "id": f"{turnout.name}-train{i:04d}", "vehicle": tt.name, "vehicles": list(layout.vehicle_names),
             "speed_kmh": round(v_kmh, 3), "axles": layout.axle_count, "direction": "facing",
@@ -286,6 +301,8 @@ def make_campaign(turnout: Turnout, traffic: Traffic, out: str | Path, settings:
         scans_done += 1
     writer.close()
     truth = _truth(turnout, traffic, s, states, truth_passages, change_ns, total_mgt)
+    truth["crossing_change_mm"] = crossing["change_m"] * 1e3
+    truth["crossing_axles"] = crossing["axles"]
     (Path(out) / "truth.json").write_text(json.dumps(truth, indent=1) + "\n")
     return Campaign(Path(out), truth, dict(writer.counts), lib.runs, time.perf_counter() - wall0, kept)
 
@@ -334,5 +351,4 @@ def _truth(turnout: Turnout, traffic: Traffic, s: CampaignSettings, states: list
             "settings": settings, "bearers": bearers, "passages": passages,
             "change": None if s.change is None else {**asdict(s.change), "from_ns": change_ns},
             "traffic_mgt": total_mgt,
-            "crossing_lowering_note": "PLACEHOLDER degradation (issue 6 not landed): "
-                                      f"{s.placeholder_lowering_mm_per_mgt} mm per MGT x Gaussian basis"}
+            "crossing_model": "turnout_twin.damage (seed 003 eqs. 1-5), raised-cosine basis about the transition"}

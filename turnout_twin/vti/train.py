@@ -25,11 +25,13 @@ class BogieResponse:
     displacement_m: np.ndarray      # (n_rec, n, 2)
     bearer_ids: tuple[str, ...]
     speed_m_per_s: float
+    peak_contact_force_lp250_n: float = float("nan")
 
     @classmethod
     def from_passage(cls, result) -> BogieResponse:
         lead = np.interp(result.bearer_t, result.t, result.wheel_x_m[:, 0])
-        return cls(lead, result.bearer_displacement_m, tuple(result.bearer_ids), float(result.speed_kmh) / 3.6)
+        return cls(lead, result.bearer_displacement_m, tuple(result.bearer_ids), float(result.speed_kmh) / 3.6,
+                   float(result.peak_contact_force_lp250_n))
 
     def band_limited(self, cutoff_hz: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(D, dD/dx, d2D/dx2), zero-phase low-passed at cutoff_hz (time at this bogie's speed).
