@@ -23,7 +23,7 @@ from turnout_twin.ingest.passage import analyse_passage
 from turnout_twin.ingest.stream import SensorStream
 from turnout_twin.ingest.trains import train_layout
 
-HOURS = 2
+HOURS = 3
 SPEED = 23.4
 TRAIN_EVERY_S = 600.0
 BLOCK_S = 0.5

@@ -17,7 +17,6 @@ or rejects them per channel); a longer gap ends any open window.
 from __future__ import annotations
 
 import warnings
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +26,17 @@ from turnout_twin.ingest.passage import PassageWindow
 
 #: frames between refreshes of the per-channel noise floor (1 s at 0.1 s frames)
 FLOOR_UPDATE_FRAMES = 10
+
+
+def _row_medians(a: np.ndarray, min_count: int) -> np.ndarray:
+    """Median of the finite values of each row (NaN where fewer than min_count); np.nanmedian
+    along an axis loops in Python, a sort does not (NaNs sort last)."""
+    cnt = np.isfinite(a).sum(axis=1)
+    srt = np.sort(a, axis=1)
+    rows = np.arange(a.shape[0])
+    lo, hi = np.maximum(cnt - 1, 0) // 2, np.maximum(cnt, 1) // 2
+    med = 0.5 * (srt[rows, lo] + srt[rows, np.minimum(hi, a.shape[1] - 1)]) if a.shape[1] else np.zeros(a.shape[0])
+    return np.where(cnt >= min_count, med, np.nan)
 
 
 class StreamError(ValueError):
@@ -61,7 +71,8 @@ class SensorStream:
         self._written: dict[str, int] = {}       # per channel: global index after its last sample
         self._stamps: dict[str, int] = {}        # per channel: last block stamp
         self._frame = 0                          # next frame to evaluate
-        self._floors: dict[str, deque] = {}
+        self._hist = np.zeros((0, 0))            # quiet-frame RMS history per channel (ring)
+        self._hist_pos = np.zeros(0, int)
         self._floor = np.zeros(0)                # cached per-channel noise floor
         self._train_start: int | None = None     # first active frame of the open train
         self._last_active: int | None = None
@@ -123,7 +134,6 @@ class SensorStream:
             if cid not in self._row:
                 self._row[cid] = len(self.channels)
                 self.channels.append(cid)
-                self._floors[cid] = deque(maxlen=self.p.noise_frames)
                 self._buf = np.vstack([self._buf, np.full((1, self._buf.shape[1]), np.nan)])
         need = end - self._buf_start
         if need > self._buf.shape[1]:
@@ -141,36 +151,50 @@ class SensorStream:
         newest = max(self._written.values())
         # a frame is evaluated once the newest data is a second past it (a slow logger may lag)
         lag = int(self.fs)
-        while (self._frame + 1) * F + lag <= newest:
-            lo = self._frame * F - self._buf_start
-            seg = self._buf[:, lo:lo + F]
-            finite = np.isfinite(seg).sum(axis=1) >= F // 2
-            with warnings.catch_warnings():  # all-NaN rows (a channel not yet seen) are expected
-                warnings.simplefilter("ignore", RuntimeWarning)
-                rms = np.where(finite, np.sqrt(np.nanmean(seg ** 2, axis=1)), np.nan)
+        ready = (newest - lag) // F - self._frame
+        if ready <= 0:
+            return out
+        lo = self._frame * F - self._buf_start
+        seg = self._buf[:, lo:lo + ready * F].reshape(len(self.channels), ready, F)
+        finite_n = np.isfinite(seg).sum(axis=2)
+        with warnings.catch_warnings():  # all-NaN rows (a channel not yet seen) are expected
+            warnings.simplefilter("ignore", RuntimeWarning)
+            rms_all = np.sqrt(np.nanmean(seg ** 2, axis=2))          # (C, ready)
+        finite_all = finite_n >= F // 2
+        self._ensure_history()
+        for j in range(ready):
             if self._frame % FLOOR_UPDATE_FRAMES == 0 or self._floor.size != len(self.channels):
                 # medians of the quiet history, refreshed once a second: the floor moves slowly
-                self._floor = np.array([float(np.median(self._floors[c])) if len(self._floors[c]) >= 10 else np.nan
-                                        for c in self.channels])
+                self._floor = _row_medians(self._hist, min_count=10)
+            rms, finite = rms_all[:, j], finite_all[:, j]
             with np.errstate(invalid="ignore"):
                 is_active = finite & (rms > self.p.threshold * np.maximum(self._floor, 1e-15))
             active = int(is_active.sum())
             if self._train_start is None:
-                for r in np.flatnonzero(finite & ~is_active):
-                    self._floors[self.channels[r]].append(float(rms[r]))
+                quiet = np.flatnonzero(finite & ~is_active)
+                self._hist[quiet, self._hist_pos[quiet]] = rms[quiet]
+                self._hist_pos[quiet] = (self._hist_pos[quiet] + 1) % self.p.noise_frames
             if active >= self.p.min_active_channels:
                 if self._train_start is None:
                     self._train_start = self._frame
                 self._last_active = self._frame
             self._frame += 1
             if self._train_start is not None:
-                quiet = (self._frame - 1 - self._last_active) * F / self.fs
+                quiet_s = (self._frame - 1 - self._last_active) * F / self.fs
                 post_ready = (self._frame * F - (self._last_active + 1) * F) / self.fs >= self.p.post_s
                 too_long = (self._frame - self._train_start) * F / self.fs > self.p.max_window_s
-                if (quiet >= self.p.hangover_s and post_ready) or too_long:
+                if (quiet_s >= self.p.hangover_s and post_ready) or too_long:
                     out += self._close_train(forced=too_long)
-            self._trim()
+        self._trim()
         return out
+
+    def _ensure_history(self) -> None:
+        """Quiet-frame RMS history, (channels, noise_frames) ring per channel."""
+        c = len(self.channels)
+        if self._hist.shape[0] < c:
+            extra = np.full((c - self._hist.shape[0], self.p.noise_frames), np.nan)
+            self._hist = np.vstack([self._hist, extra]) if self._hist.size else extra
+            self._hist_pos = np.concatenate([self._hist_pos, np.zeros(c - self._hist_pos.size, int)])
 
     def _close_train(self, forced: bool) -> list[PassageWindow]:
         F = self._frame_len()
