@@ -53,7 +53,7 @@ class CalibrationSettings:
     vti_dt_s: float = 2e-4
     approach_m: float = 25.0        # approach track modelled before the first bearer (as the campaign)
     max_nfev: int = 60
-    tolerance: float = 1e-5         # relative change of cost / ln k at which the fit stops
+    tolerance: float = 1e-4         # relative change of cost / ln k at which the fit stops (1e-5: same result, +30 % time)
     loss: str = "soft_l1"
     f_scale: float = 2.0
     void_min_gap_m: float = 1e-4     # a candidate's gap counts as a void above this ...
