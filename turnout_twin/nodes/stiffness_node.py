@@ -1,0 +1,140 @@
+"""stiffness node: Passage -> StiffnessEstimate (MODELS.md section 5).
+
+Adapter over turnout_twin.stiffness: the first `calibration_passages` passages are
+calibrated (batch), then every passage, those first ones included, is fused by the Kalman
+tracker and the state is published (reliable, transient local). The work runs in one
+worker thread so the subscription callback only queues; passages are idempotent by id.
+"""
+from __future__ import annotations
+
+import queue
+import sys
+import threading
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from turnout_twin_msgs.msg import Passage as PassageMsg
+from turnout_twin_msgs.msg import StiffnessEstimate as StiffnessMsg
+
+from turnout_twin.bags.messages import stamp_ns
+from turnout_twin.config import SIDES, bundled_names, load_turnout, load_vehicle
+from turnout_twin.interfaces import PASSAGES, STIFFNESS
+from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE, TwinNode, run_node
+from turnout_twin.nodes.convert import passage_arrays, to_time
+from turnout_twin.stiffness.calibrate import CalibrationSettings, calibrate, calibration_track
+from turnout_twin.stiffness.estimate import track_passages, tracker_from_calibration
+from turnout_twin.stiffness.measurements import PassageData
+
+
+def passage_data(msg: PassageMsg) -> PassageData:
+    """turnout_twin_msgs/Passage -> PassageData. Raises ValueError on inconsistent arrays."""
+    a = passage_arrays(msg)
+    return PassageData(msg.passage_id, stamp_ns(msg.header.stamp), float(msg.speed_m_per_s), msg.direction,
+                       a["axle_offsets_m"], a["axle_loads_n"], a["axle_clean"], tuple(msg.vehicle_types),
+                       np.asarray(msg.vehicle_first_axle, int), tuple(msg.channel_ids), tuple(msg.channel_status),
+                       a["displacement_m"], a["displacement_std_m"])
+
+
+class StiffnessNode(TwinNode):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("stiffness", **kwargs)
+        turnout = self.param("turnout", "uk_56e1_1in13_usp", "turnout config: bundled name or path (config/turnouts)")
+        self.n_cal = self.param("calibration_passages", 4, "passages collected before the first calibration",
+                                min_value=1, max_value=1000)
+        dynamic = self.param("dynamic_correction", True, "correct the quasi-static model by VTI passages at the "
+                                                         "measured speed (slower, unbiased near the crossing)")
+        self.turnout = load_turnout(turnout)
+        self.vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
+        self.settings = CalibrationSettings(dynamic=dynamic)
+        _, self.tm, self.channel_end = calibration_track(self.turnout, self.settings.approach_m)
+        self.cal = self.tracker = None
+        self.pending: list[PassageData] = []
+        self.traffic_mgt = 0.0
+        self.pub = self.create_publisher(StiffnessMsg, STIFFNESS, QOS_STATE)
+        self.create_subscription(PassageMsg, PASSAGES, self.on_passage, QOS_PASSAGES)
+        self._queue: queue.Queue = queue.Queue()
+        self._seen: set[str] = set()
+        self._worker = threading.Thread(target=self._work, name="stiffness-worker", daemon=True)
+        self._worker.start()
+        self.set_status(DiagnosticStatus.OK, f"waiting for {self.n_cal} passages to calibrate")
+
+    def on_passage(self, msg: PassageMsg) -> None:
+        self.count("passages_received")
+        if msg.passage_id in self._seen:
+            self.count("passages_duplicate")
+            return
+        try:
+            p = passage_data(msg)
+        except ValueError as exc:
+            self.report_bad_input("passage", exc)
+            return
+        self._seen.add(msg.passage_id)
+        self.traffic_mgt += float(np.nansum(p.axle_loads_n)) / 9.81 / 1e9
+        self._queue.put(p)
+
+    def _work(self) -> None:
+        while True:
+            p = self._queue.get()
+            if p is None:
+                return
+            try:
+                self._process(p)
+            except Exception as exc:  # noqa: BLE001 - a bad passage must not kill the worker
+                self.report_bad_input("passage_processing", exc)
+
+    def _process(self, p: PassageData) -> None:
+        if self.tracker is None:
+            self.pending.append(p)
+            if len(self.pending) < self.n_cal:
+                return
+            self.cal = calibrate(self.turnout, self.pending, self.vehicles, settings=self.settings)
+            self.tracker = tracker_from_calibration(self.cal, self.settings)
+            batch, self.pending = self.pending, []
+        else:
+            batch = [p]
+        track_passages(self.tracker, self.cal, batch, self.tm, self.channel_end)
+        self.pub.publish(self.estimate_msg(batch[-1]))
+        self.count("estimates_published")
+        flagged = int(self.tracker.change_flags().sum())
+        self.set_status(DiagnosticStatus.WARN if flagged else DiagnosticStatus.OK,
+                        f"{len(self.tracker.passages)} passages fused, model error {self.tracker.last_error_pct:.2f} %, "
+                        f"{flagged} ends changed")
+
+    def estimate_msg(self, last: PassageData) -> StiffnessMsg:
+        tr, cal = self.tracker, self.cal
+        msg = StiffnessMsg()
+        msg.header.stamp = to_time(last.time_ns)
+        msg.header.frame_id = msg.turnout_id = self.turnout.name
+        msg.passages_used = len(tr.passages)
+        msg.last_passage_id = last.passage_id
+        msg.traffic_mgt = float(self.traffic_mgt)
+        voids = tr.void_flags() | cal.void_candidates
+        changes = tr.change_flags()
+        k, ksd, lsd = tr.stiffness_n_per_m, tr.stiffness_std_n_per_m, tr.log_std
+        for b_t, bid in enumerate(self.turnout.bearer_ids):
+            b = self.tm.bearer_ids.index(bid)
+            for s, side in enumerate(SIDES):
+                msg.bearer_ids.append(bid)
+                msg.sides.append(side)
+                msg.x_m.append(float(self.turnout.bearer_x_m[b_t]))
+                msg.trackbed_stiffness_n_per_m.append(float(k[b, s]))
+                msg.trackbed_stiffness_std_n_per_m.append(float(ksd[b, s]))
+                msg.log_stiffness_std.append(float(lsd[b, s]))
+                msg.composite_stiffness_n_per_m.append(float(cal.composite_n_per_m[b, s]))
+                msg.observed.append(bool(tr.observed[b, s]))
+                msg.void_suspected.append(bool(voids[b, s]))
+                msg.change_flagged.append(bool(changes[b, s]))
+        msg.mean_abs_displacement_error_pct = float(tr.last_error_pct)
+        return msg
+
+    def destroy_node(self) -> None:
+        self._queue.put(None)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(StiffnessNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
