@@ -1,0 +1,124 @@
+"""forecast node: StiffnessEstimate + CrossingGeometry -> Forecast (MODELS.md section 6).
+
+Adapter over turnout_twin.forecast: the damage forecast is re-run in a worker thread
+when the stiffness estimate has changed by more than `rerun_change` (relative, any
+observed bearer end) since the last run, when the crossing geometry arrives, or every
+`period_s`; callbacks only record the newest state. Published reliable + transient local.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from turnout_twin_msgs.msg import CrossingGeometry, Forecast, StiffnessEstimate
+
+from turnout_twin.config import SIDES, load_traffic, load_turnout
+from turnout_twin.forecast.loop import forecast
+from turnout_twin.forecast.state import initial_state
+from turnout_twin.interfaces import CROSSING_GEOMETRY, FORECAST, STIFFNESS
+from turnout_twin.nodes.common import QOS_STATE, TwinNode, run_node
+
+
+class ForecastNode(TwinNode):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("forecast", **kwargs)
+        self.turnout = load_turnout(self.param("turnout", "at_60e1_500_1in12", "turnout config (config/turnouts)"))
+        self.traffic = load_traffic(self.param("traffic", "er20_vienna", "traffic mix (config/traffic)"))
+        self.horizon = self.param("horizon_mgt", 5.0, "forecast horizon beyond the traffic carried, MGT",
+                                  min_value=0.01, max_value=1000.0)
+        self.samples = self.param("samples", 1, "Monte-Carlo samples behind the bands (1: none)", min_value=1,
+                                  max_value=200)
+        self.rerun_change = self.param("rerun_change", 0.05, "re-run when a bearer end's stiffness moved by more "
+                                                            "than this fraction since the last run, -",
+                                       min_value=0.0, max_value=10.0)
+        period = self.param("period_s", 3600.0, "re-run at least this often, s", min_value=1.0, max_value=1e7)
+        self.pub = self.create_publisher(Forecast, FORECAST, QOS_STATE)
+        self.create_subscription(StiffnessEstimate, STIFFNESS, self.on_stiffness, QOS_STATE)
+        self.create_subscription(CrossingGeometry, CROSSING_GEOMETRY, self.on_crossing, QOS_STATE)
+        self.create_timer(period, self.request)
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._stop = False
+        self.k = np.array(self.turnout.trackbed_stiffness_n_per_m, float)
+        self.k_std: np.ndarray | None = None
+        self.k_last_run: np.ndarray | None = None
+        self.source = "config"
+        self.mgt = 0.0
+        self.crossing_change_m = 0.0
+        self._worker = threading.Thread(target=self._work, name="forecast-worker", daemon=True)
+        self._worker.start()
+        self.request()
+
+    def on_stiffness(self, msg: StiffnessEstimate) -> None:
+        self.count("stiffness_received")
+        k, sd = self.k.copy(), np.zeros_like(self.k)
+        known = 0
+        for bid, side, kk, ss, obs in zip(msg.bearer_ids, msg.sides, msg.trackbed_stiffness_n_per_m,
+                                          msg.trackbed_stiffness_std_n_per_m, msg.observed):
+            if bid not in self.turnout.bearer_ids or side not in SIDES or not np.isfinite(kk) or kk <= 0:
+                continue
+            b, s = self.turnout.bearer_ids.index(bid), SIDES.index(side)
+            k[b, s], sd[b, s] = kk, ss
+            known += 1
+        if known == 0:
+            self.report_bad_input("stiffness", f"no bearer of {self.turnout.name} in estimate {msg.last_passage_id!r}")
+            return
+        with self._lock:
+            self.k, self.k_std, self.source, self.mgt = k, sd, msg.last_passage_id or "estimate", float(msg.traffic_mgt)
+            changed = self.k_last_run is None or np.max(np.abs(k / self.k_last_run - 1)) > self.rerun_change
+        if changed:
+            self.request()
+
+    def on_crossing(self, msg: CrossingGeometry) -> None:
+        self.count("crossing_received")
+        with self._lock:
+            self.crossing_change_m = max(0.0, -float(msg.max_vertical_change_m))
+        self.request()
+
+    def request(self) -> None:
+        self._wake.set()
+
+    def _work(self) -> None:
+        while not self._stop:
+            self._wake.wait()
+            self._wake.clear()
+            if self._stop:
+                return
+            try:
+                self._run()
+            except Exception as exc:  # noqa: BLE001 - a failed run is reported, the node goes on
+                self.report_bad_input("forecast_run", exc)
+
+    def _run(self) -> None:
+        with self._lock:
+            k, sd, source, mgt, dc = self.k.copy(), self.k_std, self.source, self.mgt, self.crossing_change_m
+        state = initial_state(self.turnout, trackbed_stiffness_n_per_m=k, trackbed_stiffness_std_n_per_m=sd,
+                              crossing_change_m=dc, mgt=mgt)
+        res = forecast(self.turnout, self.traffic, mgt + self.horizon, state=state, samples=self.samples,
+                       progress=False)
+        msg = Forecast()
+        for key, value in res.to_message_fields(stiffness_source=source).items():
+            setattr(msg, key, value.tolist() if isinstance(value, np.ndarray) else value)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = self.turnout.name
+        self.pub.publish(msg)
+        with self._lock:
+            self.k_last_run = k
+        self.count("forecasts_published")
+        self.set_status(DiagnosticStatus.OK, f"forecast to {mgt + self.horizon:.2f} MGT in {res.steps} steps, "
+                                             f"{res.wall_time_s:.1f} s (stiffness from {source})")
+
+    def destroy_node(self) -> None:
+        self._stop = True
+        self._wake.set()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(ForecastNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
