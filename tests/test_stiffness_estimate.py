@@ -7,10 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from turnout_twin.config import SIDES, bundled_names, load_traffic, load_turnout, load_vehicle
+from turnout_twin.config import bundled_names, load_traffic, load_turnout, load_vehicle
 from turnout_twin.ingest.campaign import CampaignSettings, StiffnessChange, make_campaign
 from turnout_twin.stiffness.boef import boef_trackbed_stiffness
-from turnout_twin.stiffness.calibrate import CalibrationSettings
 from turnout_twin.stiffness.estimate import estimate_stiffness
 
 DEMO = Path(__file__).resolve().parents[1] / "bags" / "demo_uk_site"

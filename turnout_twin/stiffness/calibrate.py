@@ -33,8 +33,14 @@ from scipy.optimize import least_squares
 
 from turnout_twin.config import SIDES, Turnout, Vehicle
 from turnout_twin.stiffness.boef import boef_trackbed_stiffness
-from turnout_twin.stiffness.measurements import (Measurements, PassageData, build_measurements, group_by_consist,
-                                                 predict)
+from turnout_twin.stiffness.measurements import (
+    Measurements,
+    PassageData,
+    build_measurements,
+    group_by_consist,
+    predict,
+)
+from turnout_twin.stiffness.tracker import soft_end_flags
 
 
 @dataclass(frozen=True)
@@ -56,8 +62,6 @@ class CalibrationSettings:
     tolerance: float = 1e-4         # relative change of cost / ln k at which the fit stops (1e-5: same result, +30 % time)
     loss: str = "soft_l1"
     f_scale: float = 2.0
-    void_min_gap_m: float = 1e-4     # a candidate's gap counts as a void above this ...
-    void_min_sigmas: float = 3.0     # ... and this many standard deviations
 
 
 @dataclass
@@ -236,18 +240,6 @@ def _fit(tm, sets: Sequence[Measurements], corr: Sequence[np.ndarray], theta0: n
     return sol, lk, g, sd[:n2].reshape(-1, 2), g_sd.reshape(-1, 2)
 
 
-def _void_candidates(log_k: np.ndarray, observed: np.ndarray, s: CalibrationSettings) -> np.ndarray:
-    k = np.exp(log_k)
-    out = np.zeros(k.shape, bool)
-    for side in (0, 1):
-        obs = np.flatnonzero(observed[:, side])
-        for i in obs:
-            nb = [j for j in obs if j != i and abs(j - i) <= s.void_neighbours]
-            if len(nb) >= 2 and k[i, side] < s.void_ratio * np.median(k[nb, side]):
-                out[i, side] = True
-    return out
-
-
 def dynamic_log_ratio(turnout_ext: Turnout, tm, m: Measurements, log_k: np.ndarray, gap: np.ndarray,
                       vehicles: dict[str, Vehicle], s: CalibrationSettings) -> np.ndarray:
     """ln(dynamic / quasi-static) peak-to-trough per group of `m`, at its mean speed."""
@@ -308,7 +300,6 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
             say(f"skipped: {exc}")
     if not sets:
         raise ValueError("no passage with a usable measurement")
-    n = tm.n_bearers
     boef, observed = first_estimate(ext, tm, sets)
     prior = boef.ravel()
     corr = [np.zeros(len(m.ends)) for m in sets]
@@ -317,13 +308,13 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
     first_err = _mean_abs_err(tm, sets, corr, prior, None)
     sol, lk, g, sd, gsd = _fit(tm, sets, corr, prior, prior, none, s, observed=observed)
     nfev = sol.nfev
-    cand = _void_candidates(lk.reshape(-1, 2), observed, s)
+    cand = soft_end_flags(np.exp(lk.reshape(-1, 2)), observed, s.void_ratio, s.void_neighbours)
     for it in range(s.dynamic_iterations if s.dynamic else 0):
         say(f"dynamic correction {it + 1}: VTI passages at the measured speeds")
         corr = [dynamic_log_ratio(ext, tm, m, lk.reshape(-1, 2), g, vehicles, s) for m in sets]
         sol, lk, g, sd, gsd = _fit(tm, sets, corr, lk, prior, none, s, x_init=lk, observed=observed, skip=cand)
         nfev += sol.nfev
-        cand = _void_candidates(lk.reshape(-1, 2), observed, s)
+        cand = soft_end_flags(np.exp(lk.reshape(-1, 2)), observed, s.void_ratio, s.void_neighbours)
     if not s.dynamic and cand.any():
         sol, lk, g, sd, gsd = _fit(tm, sets, corr, lk, prior, none, s, x_init=lk, observed=observed, skip=cand)
         nfev += sol.nfev

@@ -101,7 +101,6 @@ class Measurements:
 
 def _groups(p: PassageData) -> list[Group]:
     by: dict[tuple[str, int, str], list[int]] = {}
-    n_veh = len(p.vehicle_types)
     for v, name in enumerate(p.vehicle_types):
         if name == "unknown":
             continue
@@ -115,7 +114,6 @@ def _groups(p: PassageData) -> list[Group]:
         # vehicle's second bogie is used
         for j in (range(4) if role == "clean" else (2, 3)):
             by.setdefault((name, j, role), []).append(v)
-    del n_veh
     return [Group(k[0], k[1], k[2], tuple(vs)) for k, vs in sorted(by.items())]
 
 

@@ -24,6 +24,20 @@ from filterpy.kalman import ExtendedKalmanFilter
 MeasurementModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]  # ln k -> (ln d_pred (m,), H (m, 2n))
 
 
+def soft_end_flags(k: np.ndarray, observed: np.ndarray, ratio: float, neighbours: int) -> np.ndarray:
+    """(n, 2) bool: observed ends softer than `ratio` x the median of the observed ends within
+    `neighbours` bearers on the same side (at least two of them): the void / hanging-bearer
+    signature of seed 004's bearer 3 (3.6 kN/mm among 16-27)."""
+    out = np.zeros(k.shape, bool)
+    for side in (0, 1):
+        obs = np.flatnonzero(observed[:, side])
+        for i in obs:
+            nb = [j for j in obs if j != i and abs(j - i) <= neighbours]
+            if len(nb) >= 2:
+                out[i, side] = k[i, side] < ratio * np.median(k[nb, side])
+    return out
+
+
 @dataclass(frozen=True)
 class TrackerSettings:
     prior_log_std: float = 0.7            # ln units: a factor 2 either way at 1 sigma
@@ -177,16 +191,8 @@ class StiffnessTracker:
 
     def void_flags(self) -> np.ndarray:
         """(n, 2) bool: an observed end far softer than its observed neighbours (hanging bearer)."""
-        s = self.settings
-        k = self.stiffness_n_per_m
-        out = np.zeros(k.shape, bool)
-        for side in (0, 1):
-            obs = np.flatnonzero(self.observed[:, side])
-            for i in obs:
-                nb = [j for j in obs if j != i and abs(j - i) <= s.void_neighbours]
-                if len(nb) >= 2:
-                    out[i, side] = k[i, side] < s.void_ratio * np.median(k[nb, side])
-        return out
+        return soft_end_flags(self.stiffness_n_per_m, self.observed, self.settings.void_ratio,
+                              self.settings.void_neighbours)
 
     # --- persistence ----------------------------------------------------------------------------
     def to_dict(self) -> dict:
