@@ -1,0 +1,9 @@
+"""The one error class of the visualisation package."""
+from __future__ import annotations
+
+
+class VizError(ValueError):
+    """Inputs the recording or the report cannot use (wrong shape, unknown side, unreadable .rrd).
+
+    The message names the argument and what was expected.
+    """
