@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StiffnessEstimate.msg"
   "msg/CrossingGeometry.msg"
   "msg/Forecast.msg"
+  "msg/Progress.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

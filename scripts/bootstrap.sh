@@ -56,7 +56,7 @@ if [ "$(cat "$VENV/.stamp-msgs" 2>/dev/null)" != "$MSGS_HASH" ]; then
     cmake --build "$BUILD" -j"$(nproc)" > "$BUILD.build.log" 2>&1 || { tail -40 "$BUILD.build.log"; exit 1; }
     cmake --install "$BUILD" > "$BUILD.install.log" 2>&1 || { tail -40 "$BUILD.install.log"; exit 1; }
   ) || die "building msg_defs/ failed (logs in $VENV/build/)"
-  "$VENV/bin/python" -c 'import turnout_twin_msgs.msg as m; m.SensorBlock(); m.ProfileScan(); m.Passage(); m.StiffnessEstimate(); m.CrossingGeometry(); m.Forecast()' \
+  "$VENV/bin/python" -c 'import turnout_twin_msgs.msg as m; m.SensorBlock(); m.ProfileScan(); m.Passage(); m.StiffnessEstimate(); m.CrossingGeometry(); m.Forecast(); m.Progress()' \
     || die "turnout_twin_msgs built but does not import"
   echo "$MSGS_HASH" > "$VENV/.stamp-msgs"
   log "turnout_twin_msgs built in $((SECONDS - t0)) s"

@@ -166,22 +166,35 @@ def build_parser() -> argparse.ArgumentParser:
         return p
 
     p = add("demo", "replay the bundled demo campaign through the live node graph; writes twin.rrd, "
-            "forecast.json, report.html", _not_landed(7, "the ROS 2 node graph and the demo"))
+            "forecast.json, report.html", _lazy("turnout_twin.nodes.app", "cli_demo"))
     p.add_argument("--out", metavar="DIR", default="out/demo", help="output directory (default out/demo)")
+    p.add_argument("--view", action="store_true", help="also stream to a rerun viewer (gRPC on 127.0.0.1)")
+    _add_json(p)
 
-    p = add("replay", "replay a field campaign bag through the live node graph (sim time from /clock)",
-            _not_landed(7, "the ROS 2 node graph and replay"))
+    p = add("replay", "replay a field campaign bag through the live node graph (sim time from /clock); "
+            "writes twin.rrd, forecast.json, stiffness.json, report.html", _lazy("turnout_twin.nodes.app", "cli_replay"))
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory (MCAP or sqlite3)")
     _add_turnout(p)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--rate", type=float, metavar="R", help="replay at R x real time")
-    g.add_argument("--max-speed", action="store_true", help="as fast as the graph keeps up (flow-controlled)")
-    p.add_argument("--out", metavar="DIR", default="out/replay", help="output directory")
+    g.add_argument("--rate", type=float, metavar="R", help="replay at R x real time (bag time; the default is --max-speed)")
+    g.add_argument("--max-speed", action="store_true",
+                   help="as fast as the graph keeps up, flow-controlled: nothing is lost (the default)")
+    p.add_argument("--out", metavar="DIR", default="out/replay", help="output directory (default out/replay)")
+    p.add_argument("--params", metavar="FILE", default="default",
+                   help="graph parameter file: a path or a bundled name (config/graph/NAME.yaml)")
+    p.add_argument("--composed", action="store_true", help="all nodes in one process instead of one per node")
+    p.add_argument("--view", action="store_true", help="also stream to a rerun viewer (gRPC on 127.0.0.1)")
+    _add_json(p)
 
     p = add("run", "run the live graph beside the sensor drivers until SIGINT/SIGTERM",
-            _not_landed(7, "the ROS 2 node graph"))
+            _lazy("turnout_twin.nodes.app", "cli_run"))
     _add_turnout(p)
     p.add_argument("--composed", action="store_true", help="all nodes in one process")
+    p.add_argument("--params", metavar="FILE", default="default",
+                   help="graph parameter file: a path or a bundled name (config/graph/NAME.yaml)")
+    p.add_argument("--namespace", default="/turnout", help="ROS namespace of the graph (default /turnout)")
+    p.add_argument("--rrd", metavar="FILE", help="also record the twin's state to this .rrd file")
+    p.add_argument("--view", action="store_true", help="stream to a rerun viewer (gRPC on 127.0.0.1)")
 
     p = add("simulate-passage", "one vehicle-track interaction (VTI) passage of a bogie over the turnout",
             _simulate_passage)

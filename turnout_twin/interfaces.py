@@ -14,12 +14,15 @@ PASSAGES = "passages"
 STIFFNESS = "stiffness"
 CROSSING_GEOMETRY = "crossing/geometry"
 FORECAST = "forecast"
+PROGRESS = "progress"          # flow control / drain reports of every node (turnout-twin extension)
+REPLAY_FLUSH = "ingest/flush"  # std_srvs/Trigger: end of a replay, analyse any open train
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
 
 MSG_PACKAGE = "turnout_twin_msgs"
 #: message types of the interface package, in msg_defs/msg/
-MESSAGE_NAMES = ("SensorBlock", "ProfileScan", "Passage", "StiffnessEstimate", "CrossingGeometry", "Forecast")
+MESSAGE_NAMES = ("SensorBlock", "ProfileScan", "Passage", "StiffnessEstimate", "CrossingGeometry", "Forecast",
+                 "Progress")
 
 TOPIC_TYPES = {
     GEOPHONE_RAW: f"{MSG_PACKAGE}/msg/SensorBlock",
@@ -29,6 +32,7 @@ TOPIC_TYPES = {
     STIFFNESS: f"{MSG_PACKAGE}/msg/StiffnessEstimate",
     CROSSING_GEOMETRY: f"{MSG_PACKAGE}/msg/CrossingGeometry",
     FORECAST: f"{MSG_PACKAGE}/msg/Forecast",
+    PROGRESS: f"{MSG_PACKAGE}/msg/Progress",
 }
 
 SENSOR_KINDS = {"geophone": GEOPHONE_RAW, "accelerometer": ACCELEROMETER_RAW}

@@ -4,7 +4,10 @@ Importing this module (via turnout_twin.nodes) has already configured DDS on loo
 """
 from __future__ import annotations
 
+import faulthandler
 import math
+import signal
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -14,10 +17,13 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from turnout_twin_msgs.msg import Progress
 
-from turnout_twin.interfaces import DEFAULT_NAMESPACE, DIAGNOSTICS
+from turnout_twin.interfaces import DEFAULT_NAMESPACE, DIAGNOSTICS, PROGRESS
+from turnout_twin.nodes.convert import to_time
 
 #: state topics (stiffness, crossing/geometry, forecast): a late subscriber gets the latest
 QOS_STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -31,6 +37,12 @@ QOS_SENSOR_LIVE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliabil
 #: raw sensor streams from a replay: nothing may be lost
 QOS_SENSOR_REPLAY = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000, reliability=ReliabilityPolicy.RELIABLE,
                                durability=DurabilityPolicy.VOLATILE)
+#: CALIPRI scans are rare and precious: reliable, and a late start still gets the recent ones
+QOS_SCANS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: flow-control reports: a late replayer gets every node's newest report per input topic
+QOS_PROGRESS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def sensor_qos(mode: str) -> QoSProfile:
@@ -50,7 +62,14 @@ class TwinNode(Node):
         self._status: tuple[bytes, str] = (DiagnosticStatus.OK, "running")
         self._last_warn: dict[str, float] = {}
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
-        self.create_timer(diagnostics_period_s, self.publish_diagnostics)
+        # health is reported on wall time: a paused or finished replay must not silence it
+        self.create_timer(diagnostics_period_s, self.publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._flow: dict[str, dict[str, Any]] = {}
+        self._out: dict[str, tuple[int, int]] = {}  # output topic -> (published, newest stamp)
+        self._busy = False  # a worker has (or will start) a run not reflected in any output yet
+        self._flow_lock = threading.Lock()
+        self._progress_pub = self.create_publisher(Progress, PROGRESS, QOS_PROGRESS)
 
     # parameters ------------------------------------------------------------------------------
     def param(self, name: str, default: Any, description: str, *, min_value: float | None = None,
@@ -95,6 +114,59 @@ class TwinNode(Node):
     def set_status(self, level: bytes, message: str) -> None:
         self._status = (level, message)
 
+    # flow control (turnout_twin.flow) -------------------------------------------------------
+    def flow_input(self, topic: str, output_topic: str = "") -> None:
+        """Declare an input topic whose handling is reported on `progress`."""
+        with self._flow_lock:
+            self._flow[topic] = {"received": 0, "done": 0, "last_in": 0, "output": output_topic}
+            self._publish_progress(topic)
+
+    def flow_received(self, topic: str) -> None:
+        with self._flow_lock:
+            self._flow[topic]["received"] += 1
+            self._publish_progress(topic)
+
+    def flow_done(self, topic: str, stamp_ns: int, n: int = 1, *, upto: int | None = None) -> None:
+        """`n` more inputs of `topic` handled (or all up to `upto` received), newest stamped `stamp_ns`."""
+        with self._flow_lock:
+            f = self._flow[topic]
+            f["done"] = upto if upto is not None else f["done"] + n
+            f["last_in"] = max(f["last_in"], int(stamp_ns))
+            self._publish_progress(topic)
+
+    def flow_busy(self, busy: bool, *, then: Callable[[], Any] | None = None,
+                  unless: Callable[[], bool] | None = None) -> None:
+        """Mark a worker run outstanding (counted as pending on every input).
+
+        `then` runs and `unless` is checked under the same lock, so a request arriving
+        while a run finishes is never reported as idle.
+        """
+        with self._flow_lock:
+            if unless is not None and unless():
+                return
+            self._busy = busy
+            if then is not None:
+                then()
+            for topic in self._flow:
+                self._publish_progress(topic)
+
+    def flow_published(self, output_topic: str, stamp_ns: int) -> None:
+        with self._flow_lock:
+            n, _ = self._out.get(output_topic, (0, 0))
+            self._out[output_topic] = (n + 1, int(stamp_ns))
+            for topic, f in self._flow.items():
+                if f["output"] == output_topic:
+                    self._publish_progress(topic)
+
+    def _publish_progress(self, topic: str) -> None:
+        f = self._flow[topic]
+        published, last_out = self._out.get(f["output"], (0, 0))
+        msg = Progress(node=self.get_fully_qualified_name(), input_topic=topic, received=f["received"],
+                       done=f["done"], pending=max(0, f["received"] - f["done"]) + int(self._busy), last_input_stamp=to_time(f["last_in"]),
+                       output_topic=f["output"], published=published, last_output_stamp=to_time(last_out))
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._progress_pub.publish(msg)
+
     def publish_diagnostics(self) -> None:
         level, message = self._status
         status = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(), message=message,
@@ -106,7 +178,12 @@ class TwinNode(Node):
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Standard main: init, spin until SIGINT/SIGTERM, destroy, shut down. Returns the exit code."""
+    """Standard main: init, spin until SIGINT/SIGTERM, destroy, shut down. Returns the exit code.
+
+    `kill -USR1 PID` prints every thread's stack to stderr (the node's log): how to see
+    where a node that has stopped answering is stuck.
+    """
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     node = None
     try:
@@ -120,6 +197,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         print(f"error: {exc}", flush=True)
         return 2
     finally:
+        # a second Ctrl-C (or the launcher's repeat) must not interrupt the clean-up half-way
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -105,3 +105,59 @@ def passage_arrays(msg) -> dict:
             raise ValueError(f"Passage {msg.passage_id}: {key} has {out[key].size} values, expected {C} x {A}")
         out[key] = out[key].reshape(C, A)
     return out
+
+
+def stiffness_json(msg) -> dict:
+    """StiffnessEstimate -> the `estimate-stiffness --json` document (kN/mm), plus positions and flags."""
+    kn_mm = 1e-6
+    bearers = []
+    for i, bid in enumerate(msg.bearer_ids):
+        bearers.append({
+            "id": bid, "side": msg.sides[i], "x_m": float(msg.x_m[i]),
+            "stiffness_kn_per_mm": round(float(msg.trackbed_stiffness_n_per_m[i]) * kn_mm, 4),
+            "std_kn_per_mm": round(float(msg.trackbed_stiffness_std_n_per_m[i]) * kn_mm, 4),
+            "composite_kn_per_mm": round(float(msg.composite_stiffness_n_per_m[i]) * kn_mm, 4),
+            "observed": bool(msg.observed[i]), "void_suspected": bool(msg.void_suspected[i]),
+            "change_flagged": bool(msg.change_flagged[i])})
+    return {"turnout": msg.turnout_id, "passages_used": int(msg.passages_used),
+            "last_passage_id": msg.last_passage_id, "traffic_mgt": float(msg.traffic_mgt), "bearers": bearers,
+            "mean_abs_displacement_error_pct": round(float(msg.mean_abs_displacement_error_pct), 4)}
+
+
+def forecast_json(msg) -> dict:
+    """Forecast -> the `forecast --json` document (mm, kN). Wall time is left out: the document of
+    a replay is then a function of the bag alone (determinism, issue 8)."""
+    mm, kn = 1e3, 1e-3
+    steps, ids = int(msg.steps), list(msg.bearer_ids)
+
+    def per_bearer(field: str) -> np.ndarray:
+        a = np.asarray(getattr(msg, field), float)
+        if a.size != len(ids) * steps:
+            raise ValueError(f"Forecast: {field} has {a.size} values, expected {len(ids)} x {steps}")
+        return a.reshape(len(ids), steps)
+
+    s, lo, hi = per_bearer("settlement_m"), per_bearer("settlement_p05_m"), per_bearer("settlement_p95_m")
+    r = lambda a: np.round(np.asarray(a, float), 5).tolist()  # noqa: E731
+    bearers = [{"id": bid, "x_m": float(msg.bearer_x_m[j]), "settlement_mm": r(s[j] * mm),
+                "settlement_p05_mm": r(lo[j] * mm), "settlement_p95_mm": r(hi[j] * mm)} for j, bid in enumerate(ids)]
+    return {"turnout": msg.turnout_id, "traffic": msg.traffic_id, "settlement_model": msg.settlement_model,
+            "stiffness_source": msg.stiffness_source, "start_mgt": float(msg.start_mgt),
+            "mgt": np.round(np.asarray(msg.mgt, float), 6).tolist(), "days": np.round(np.asarray(msg.days), 3).tolist(),
+            "bearers": bearers,
+            "crossing_geometry_change_mm": r(np.asarray(msg.crossing_change_m) * mm),
+            "crossing_geometry_change_p05_mm": r(np.asarray(msg.crossing_change_p05_m) * mm),
+            "crossing_geometry_change_p95_mm": r(np.asarray(msg.crossing_change_p95_m) * mm),
+            "peak_contact_force_kn": np.round(np.asarray(msg.peak_contact_force_n) * kn, 4).tolist(),
+            "max_settlement_mm": round(float(s[:, -1].max() * mm), 5) if s.size else 0.0,
+            "steps": steps, "samples": int(msg.samples)}
+
+
+def crossing_json(msg) -> dict:
+    """CrossingGeometry -> JSON (mm)."""
+    mm = 1e3
+    return {"turnout": msg.turnout_id, "scans_used": int(msg.scans_used),
+            "max_vertical_change_mm": round(float(msg.max_vertical_change_m) * mm, 5),
+            "dip_depth_mm": round(float(msg.dip_depth_m) * mm, 5), "dip_length_m": round(float(msg.dip_length_m), 5),
+            "transition_position_m": round(float(msg.transition_position_m), 5),
+            "sections": [{"rail": rail, "position_m": float(x), "vertical_change_mm": round(float(v) * mm, 5)}
+                         for rail, x, v in zip(msg.section_rails, msg.section_position_m, msg.vertical_change_m)]}

@@ -14,6 +14,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from turnout_twin_msgs.msg import CrossingGeometry, Forecast, StiffnessEstimate
 
+from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.config import SIDES, load_traffic, load_turnout
 from turnout_twin.forecast.loop import forecast
 from turnout_twin.forecast.state import initial_state
@@ -34,7 +35,14 @@ class ForecastNode(TwinNode):
                                                             "than this fraction since the last run, -",
                                        min_value=0.0, max_value=10.0)
         period = self.param("period_s", 3600.0, "re-run at least this often, s", min_value=1.0, max_value=1e7)
+        self.wait_for_stiffness = self.param("wait_for_stiffness", False, "no forecast before the first "
+                                             "StiffnessEstimate (a replay turns this on: the config stiffness "
+                                             "forecast would only compete with the calibration)")
+        run_on_start = self.param("run_on_start", True, "forecast from the config stiffness at start, before any "
+                                                        "estimate arrives (a replay turns this off)")
         self.pub = self.create_publisher(Forecast, FORECAST, QOS_STATE)
+        for topic in (STIFFNESS, CROSSING_GEOMETRY):
+            self.flow_input(topic, FORECAST)
         self.create_subscription(StiffnessEstimate, STIFFNESS, self.on_stiffness, QOS_STATE)
         self.create_subscription(CrossingGeometry, CROSSING_GEOMETRY, self.on_crossing, QOS_STATE)
         self.create_timer(period, self.request)
@@ -49,9 +57,17 @@ class ForecastNode(TwinNode):
         self.crossing_change_m = 0.0
         self._worker = threading.Thread(target=self._work, name="forecast-worker", daemon=True)
         self._worker.start()
-        self.request()
+        if run_on_start:
+            self.request()
 
     def on_stiffness(self, msg: StiffnessEstimate) -> None:
+        self.flow_received(STIFFNESS)
+        try:
+            self._on_stiffness(msg)
+        finally:
+            self.flow_done(STIFFNESS, stamp_ns(msg.header.stamp))
+
+    def _on_stiffness(self, msg: StiffnessEstimate) -> None:
         self.count("stiffness_received")
         k, sd = self.k.copy(), np.zeros_like(self.k)
         known = 0
@@ -72,13 +88,17 @@ class ForecastNode(TwinNode):
             self.request()
 
     def on_crossing(self, msg: CrossingGeometry) -> None:
+        self.flow_received(CROSSING_GEOMETRY)
         self.count("crossing_received")
         with self._lock:
             self.crossing_change_m = max(0.0, -float(msg.max_vertical_change_m))
         self.request()
+        self.flow_done(CROSSING_GEOMETRY, stamp_ns(msg.header.stamp))
 
     def request(self) -> None:
-        self._wake.set()
+        if self.wait_for_stiffness and self.source == "config":
+            return
+        self.flow_busy(True, then=self._wake.set)
 
     def _work(self) -> None:
         while not self._stop:
@@ -90,6 +110,7 @@ class ForecastNode(TwinNode):
                 self._run()
             except Exception as exc:  # noqa: BLE001 - a failed run is reported, the node goes on
                 self.report_bad_input("forecast_run", exc)
+            self.flow_busy(False, unless=self._wake.is_set)
 
     def _run(self) -> None:
         with self._lock:
@@ -104,9 +125,12 @@ class ForecastNode(TwinNode):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = self.turnout.name
         self.pub.publish(msg)
+        self.flow_published(FORECAST, stamp_ns(msg.header.stamp))
         with self._lock:
             self.k_last_run = k
         self.count("forecasts_published")
+        self.get_logger().info(f"forecast from {mgt:.3f} to {mgt + self.horizon:.2f} MGT (stiffness from {source}): "
+                               f"{res.steps} steps, {res.samples} samples, {res.wall_time_s:.1f} s")
         self.set_status(DiagnosticStatus.OK, f"forecast to {mgt + self.horizon:.2f} MGT in {res.steps} steps, "
                                              f"{res.wall_time_s:.1f} s (stiffness from {source})")
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from std_srvs.srv import Trigger
 from turnout_twin_msgs.msg import Passage as PassageMsg
 from turnout_twin_msgs.msg import SensorBlock
 
@@ -16,7 +17,7 @@ from turnout_twin.bags.messages import MessageError, sensor_block_array, stamp_n
 from turnout_twin.config import bundled_names, load_turnout, load_vehicle
 from turnout_twin.ingest.passage import PassageError, PassageParams, analyse_passage
 from turnout_twin.ingest.stream import DetectorParams, SensorStream, StreamError
-from turnout_twin.interfaces import ACCELEROMETER_RAW, GEOPHONE_RAW, PASSAGES
+from turnout_twin.interfaces import ACCELEROMETER_RAW, GEOPHONE_RAW, PASSAGES, REPLAY_FLUSH
 from turnout_twin.nodes.common import QOS_PASSAGES, TwinNode, run_node, sensor_qos
 from turnout_twin.nodes.convert import passage_msg
 
@@ -44,11 +45,22 @@ class IngestNode(TwinNode):
         self.streams = {"geophone": SensorStream("geophone", dparams), "accelerometer": SensorStream("accelerometer", dparams)}
         self.pub = self.create_publisher(PassageMsg, PASSAGES, QOS_PASSAGES)
         qos = sensor_qos(qos_mode)
-        self.create_subscription(SensorBlock, GEOPHONE_RAW, lambda m: self.on_block(m, "geophone"), qos)
-        self.create_subscription(SensorBlock, ACCELEROMETER_RAW, lambda m: self.on_block(m, "accelerometer"), qos)
+        self.topic_of = {"geophone": GEOPHONE_RAW, "accelerometer": ACCELEROMETER_RAW}
+        for kind, topic in self.topic_of.items():
+            self.flow_input(topic, PASSAGES)
+            self.create_subscription(SensorBlock, topic, lambda m, k=kind: self.on_block(m, k), qos)
+        self.create_service(Trigger, REPLAY_FLUSH, self.on_flush)
         self.last_stamp_ns = 0
 
     def on_block(self, msg: SensorBlock, topic_kind: str) -> None:
+        topic = self.topic_of[topic_kind]
+        self.flow_received(topic)
+        try:
+            self._on_block(msg, topic_kind)
+        finally:
+            self.flow_done(topic, stamp_ns(msg.header.stamp))
+
+    def _on_block(self, msg: SensorBlock, topic_kind: str) -> None:
         self.count("blocks_received")
         try:
             data = sensor_block_array(msg)
@@ -75,16 +87,25 @@ class IngestNode(TwinNode):
             return
         self.pub.publish(passage_msg(p, turnout_id=self.turnout.name))
         self.count("passages_published")
+        self.flow_published(PASSAGES, p.first_axle_ns)
         bad = sum(s != "ok" for s in p.channel_status)
         level = DiagnosticStatus.OK if bad == 0 else DiagnosticStatus.WARN
         self.set_status(level, f"last passage {p.passage_id}: {p.speed_m_per_s * 3.6:.1f} km/h, "
                                f"{p.axle_offsets_m.size} axles, {bad} channels not used")
 
-    def flush(self) -> None:
-        """End of a replay: analyse any open train."""
+    def flush(self) -> int:
+        """End of a replay: analyse any open train. Returns the passages published by it."""
+        before = self.counters["passages_published"]
         for s in self.streams.values():
             for w in s.flush():
                 self.process(w)
+        return self.counters["passages_published"] - before
+
+    def on_flush(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        n = self.flush()
+        response.success = True
+        response.message = f"{n} open passage(s) analysed; {self.counters['passages_published']} published in all"
+        return response
 
 
 def main(args: list[str] | None = None) -> int:

@@ -10,17 +10,12 @@ import sys
 from diagnostic_msgs.msg import DiagnosticStatus
 from turnout_twin_msgs.msg import ProfileScan
 
+from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.ingest.crossing import CrossingTracker
 from turnout_twin.interfaces import CROSSING_GEOMETRY, PROFILE_SCAN
-from turnout_twin.nodes.common import QOS_STATE, TwinNode, run_node
+from turnout_twin.nodes.common import QOS_SCANS, QOS_STATE, TwinNode, run_node
 from turnout_twin.nodes.convert import crossing_geometry, profile_section
 from turnout_twin_msgs.msg import CrossingGeometry
-
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-#: scans are rare and precious: reliable, keep all that a late start can still get
-QOS_SCANS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class ProfileNode(TwinNode):
@@ -31,9 +26,17 @@ class ProfileNode(TwinNode):
                            min_value=0.0, max_value=24.0 * 365)
         self.tracker = CrossingTracker(series_gap_s=gap_h * 3600.0)
         self.pub = self.create_publisher(CrossingGeometry, CROSSING_GEOMETRY, QOS_STATE)
+        self.flow_input(PROFILE_SCAN, CROSSING_GEOMETRY)
         self.create_subscription(ProfileScan, PROFILE_SCAN, self.on_scan, QOS_SCANS)
 
     def on_scan(self, msg: ProfileScan) -> None:
+        self.flow_received(PROFILE_SCAN)
+        try:
+            self._on_scan(msg)
+        finally:
+            self.flow_done(PROFILE_SCAN, stamp_ns(msg.header.stamp))
+
+    def _on_scan(self, msg: ProfileScan) -> None:
         try:
             section = profile_section(msg)
         except ValueError as exc:
@@ -50,6 +53,7 @@ class ProfileNode(TwinNode):
         turnout = self.turnout_id or section.turnout_id
         self.pub.publish(crossing_geometry(state, turnout_id=turnout, traffic_mgt=0.0))
         self.count("geometry_published")
+        self.flow_published(CROSSING_GEOMETRY, state.newest_time_ns)
         self.set_status(DiagnosticStatus.OK, f"dip {state.dip_depth_m * 1e3:.2f} mm, "
                                              f"max change {state.max_vertical_change_m * 1e3:.2f} mm")
 

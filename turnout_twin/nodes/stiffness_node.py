@@ -10,6 +10,7 @@ from __future__ import annotations
 import queue
 import sys
 import threading
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -51,6 +52,7 @@ class StiffnessNode(TwinNode):
         self.pending: list[PassageData] = []
         self.traffic_mgt = 0.0
         self.pub = self.create_publisher(StiffnessMsg, STIFFNESS, QOS_STATE)
+        self.flow_input(PASSAGES, STIFFNESS)
         self.create_subscription(PassageMsg, PASSAGES, self.on_passage, QOS_PASSAGES)
         self._queue: queue.Queue = queue.Queue()
         self._seen: set[str] = set()
@@ -60,13 +62,16 @@ class StiffnessNode(TwinNode):
 
     def on_passage(self, msg: PassageMsg) -> None:
         self.count("passages_received")
+        self.flow_received(PASSAGES)
         if msg.passage_id in self._seen:
             self.count("passages_duplicate")
+            self.flow_done(PASSAGES, stamp_ns(msg.header.stamp))
             return
         try:
             p = passage_data(msg)
         except ValueError as exc:
             self.report_bad_input("passage", exc)
+            self.flow_done(PASSAGES, stamp_ns(msg.header.stamp))
             return
         self._seen.add(msg.passage_id)
         self.traffic_mgt += float(np.nansum(p.axle_loads_n)) / 9.81 / 1e9
@@ -81,20 +86,29 @@ class StiffnessNode(TwinNode):
                 self._process(p)
             except Exception as exc:  # noqa: BLE001 - a bad passage must not kill the worker
                 self.report_bad_input("passage_processing", exc)
+            finally:
+                self.flow_done(PASSAGES, p.time_ns)
 
     def _process(self, p: PassageData) -> None:
         if self.tracker is None:
             self.pending.append(p)
             if len(self.pending) < self.n_cal:
                 return
+            t0 = time.monotonic()
             self.cal = calibrate(self.turnout, self.pending, self.vehicles, settings=self.settings)
+            self.get_logger().info(f"calibrated on {len(self.pending)} passages in {time.monotonic() - t0:.1f} s: "
+                                   f"model error {self.cal.mean_abs_error_pct:.2f} %")
             self.tracker = tracker_from_calibration(self.cal, self.settings)
             batch, self.pending = self.pending, []
         else:
             batch = [p]
+        t0 = time.monotonic()
         track_passages(self.tracker, self.cal, batch, self.tm, self.channel_end)
+        self.get_logger().info(f"fused {len(batch)} passage(s), newest {batch[-1].passage_id}, in "
+                               f"{time.monotonic() - t0:.2f} s")
         self.pub.publish(self.estimate_msg(batch[-1]))
         self.count("estimates_published")
+        self.flow_published(STIFFNESS, batch[-1].time_ns)
         flagged = int(self.tracker.change_flags().sum())
         self.set_status(DiagnosticStatus.WARN if flagged else DiagnosticStatus.OK,
                         f"{len(self.tracker.passages)} passages fused, model error {self.tracker.last_error_pct:.2f} %, "

@@ -1,0 +1,41 @@
+# Parameters of the turnout-twin node graph (ROS 2 parameter file; `turnout-twin run|replay|demo
+# --params NAME_OR_PATH`, or `--params-file` for ros2 run / the launch file). Every node declares
+# and validates its parameters on start (a bad value stops that node with one line naming it);
+# `ros2 param describe /turnout/<node> <name>` shows each description. `/**/name` matches the node
+# in any namespace. Units are in the names or stated here.
+#
+# This file: the seed 004 UK site (the bundled demo campaign).
+
+/**/ingest:
+  ros__parameters:
+    turnout: uk_56e1_1in13_usp        # config/turnouts name or path: channels, bearer positions
+    sensor_qos: live                  # live: best effort (drivers); replay: reliable (set by `replay`)
+    highpass_hz: 0.5                  # displacement drift high-pass, Hz (seed 004 used 1.5; see README)
+    detection_threshold: 6.0          # train present when frame RMS > this x quiet RMS, -
+
+/**/profile:
+  ros__parameters:
+    turnout_id: ""                    # stamped on CrossingGeometry; empty: taken from the scans
+    series_gap_h: 6.0                 # scans within this many hours of the first form the reference survey, h
+
+/**/stiffness:
+  ros__parameters:
+    turnout: uk_56e1_1in13_usp
+    calibration_passages: 4           # passages collected before the first (batch) calibration, -
+    dynamic_correction: true          # VTI correction of the quasi-static model at the measured speed
+
+/**/forecast:
+  ros__parameters:
+    turnout: uk_56e1_1in13_usp
+    traffic: uk_mixed                 # config/traffic name or path: the mix the forecast runs
+    horizon_mgt: 5.0                  # forecast horizon beyond the traffic already carried, MGT
+    samples: 5                        # Monte-Carlo samples behind the bands (1: no bands), -
+    rerun_change: 0.05                # re-run when a bearer end's stiffness moved more than this fraction, -
+    period_s: 3600.0                  # re-run at least this often (node clock: sim time in a replay), s
+
+/**/rerun:
+  ros__parameters:
+    turnout: uk_56e1_1in13_usp
+    rrd_path: ""                      # write the recording to this .rrd file; empty: none
+    serve: false                      # stream to a rerun viewer over gRPC bound to 127.0.0.1
+    serve_port: 9876                  # TCP port of that server (loopback only)

@@ -1,0 +1,126 @@
+"""Flow control and drain of a replay through the node graph (no ROS here).
+
+Every node reports, per input topic, how many messages it received and handled and
+what it published (turnout_twin_msgs/Progress, INTERFACES.md section 2 "progress").
+From the newest report of each (node, input topic) the replayer decides
+
+- how many messages are in flight (sent but not yet handled by the slowest consumer),
+  so it never has more than a window of them outstanding: reliable QoS with a history
+  deeper than the window then cannot drop anything;
+- when the graph has drained: every consumer has handled everything it was sent, and
+  the newest output of every stage has reached, and been handled by, its consumers.
+
+Both are pure functions of the reports, tested directly (tests/test_flow.py).
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ProgressRecord:
+    """The newest Progress report of one node for one input topic (contract names, stamps in ns)."""
+
+    node: str
+    input_topic: str
+    received: int
+    done: int
+    pending: int
+    last_input_stamp_ns: int
+    output_topic: str
+    published: int
+    last_output_stamp_ns: int
+
+
+Reports = Mapping[tuple[str, str], ProgressRecord]
+
+
+def consumers(reports: Reports, topic: str) -> list[ProgressRecord]:
+    return [r for r in reports.values() if r.input_topic == topic]
+
+
+def in_flight(reports: Reports, sent: Mapping[str, int]) -> int:
+    """Messages sent on the replayed topics and not yet handled by their slowest consumer.
+
+    A topic nobody consumes (yet) counts as fully in flight: the replayer must wait
+    for its consumer to appear rather than publish into the void.
+    """
+    total = 0
+    for topic, n in sent.items():
+        cons = consumers(reports, topic)
+        done = min((r.done for r in cons), default=0)
+        total += max(0, n - done)
+    return total
+
+
+def missing_nodes(reports: Reports, expected: Iterable[str]) -> list[str]:
+    """Expected node names (fully qualified) that have not reported yet."""
+    seen = {r.node for r in reports.values()}
+    return sorted(set(expected) - seen)
+
+
+def drain_status(reports: Reports, sent: Mapping[str, int], *, expected: Iterable[str] = ()) -> tuple[bool, str]:
+    """Whether the graph has handled everything, and if not the first thing still open.
+
+    Args:
+        reports: newest report per (node, input topic).
+        sent: messages the replayer published per topic (contract name).
+        expected: nodes that must have reported before the graph can count as drained.
+
+    Returns:
+        (drained, reason): reason names the node and topic still busy ("" when drained).
+    """
+    missing = missing_nodes(reports, expected)
+    if missing:
+        return False, f"waiting for node(s) {', '.join(missing)} to report"
+    for topic, n in sorted(sent.items()):
+        cons = consumers(reports, topic)
+        if n and not cons:
+            return False, f"nobody has reported consuming {topic}"
+        for r in cons:
+            if r.received != n or r.done != n or r.pending:
+                return False, f"{r.node} on {topic}: {r.done}/{r.received} handled of {n} sent, {r.pending} pending"
+    producers = {}
+    for r in reports.values():
+        if r.output_topic and r.published:
+            prev = producers.get(r.output_topic)
+            if prev is None or r.last_output_stamp_ns > prev.last_output_stamp_ns:
+                producers[r.output_topic] = r
+    for topic, p in sorted(producers.items()):
+        for r in consumers(reports, topic):
+            if r.pending or r.done != r.received:
+                return False, f"{r.node} on {topic}: {r.done}/{r.received} handled, {r.pending} pending"
+            if r.last_input_stamp_ns != p.last_output_stamp_ns:
+                return False, (f"{r.node} on {topic}: newest input stamp {r.last_input_stamp_ns} is not "
+                               f"{p.node}'s newest output {p.last_output_stamp_ns}")
+    for r in reports.values():
+        if r.pending or r.done != r.received:
+            return False, f"{r.node} on {r.input_topic}: {r.done}/{r.received} handled, {r.pending} pending"
+    return True, ""
+
+
+@dataclass
+class Pacer:
+    """Wall-clock schedule of a replay at `rate` x real time (None: as fast as flow control allows).
+
+    `delay(stamp_ns, now_s)` is how long to wait before publishing a message stamped
+    `stamp_ns`; the first call anchors bag time to wall time.
+    """
+
+    rate: float | None
+    _t0_wall: float | None = None
+    _t0_bag_ns: int = 0
+
+    def __post_init__(self) -> None:
+        if self.rate is not None and not self.rate > 0:
+            raise ValueError(f"replay rate must be > 0, got {self.rate}")
+
+    def delay(self, stamp_ns: int, now_s: float) -> float:
+        if self.rate is None:
+            return 0.0
+        if self._t0_wall is None:
+            self._t0_wall, self._t0_bag_ns = now_s, stamp_ns
+            return 0.0
+        due = self._t0_wall + (stamp_ns - self._t0_bag_ns) / 1e9 / self.rate
+        return max(0.0, due - now_s)

@@ -1,0 +1,268 @@
+"""`turnout-twin replay | demo | run`: the node graph as users run it.
+
+replay: start the graph (separate processes, or composed), publish the bag with
+/clock and flow control (replay_node), wait for the graph to drain, collect the
+final state and write it to the output directory:
+
+    OUT/twin.rrd          rerun recording (written by the rerun node)
+    OUT/forecast.json     final Forecast (the `forecast --json` document, no wall time)
+    OUT/stiffness.json    final StiffnessEstimate (the `estimate-stiffness --json` document)
+    OUT/crossing.json     final CrossingGeometry
+    OUT/replay.json       run facts: messages sent/received per topic, timings, node exit codes
+    OUT/report.html       plots (turnout_twin.viz.report)
+    OUT/logs/NODE.log     each node's log
+
+Every file is written inside OUT (output paths are confined to the chosen directory).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from turnout_twin_msgs.msg import CrossingGeometry, Forecast, StiffnessEstimate
+from turnout_twin_msgs.msg import Passage as PassageMsg
+
+from turnout_twin.bags.messages import stamp_ns
+from turnout_twin.interfaces import CROSSING_GEOMETRY, DIAGNOSTICS, FORECAST, PASSAGES, STIFFNESS
+from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
+from turnout_twin.nodes.convert import crossing_json, forecast_json, stiffness_json
+from turnout_twin.nodes.graph import GraphProcesses, GraphSpec, run_composed, run_processes
+from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, replay
+
+DEMO_BAG = "bags/demo_uk_site"
+OUTPUT_FILES = ("twin.rrd", "forecast.json", "stiffness.json", "crossing.json", "replay.json", "report.html")
+
+
+class Collector(Node):
+    """Keeps the newest state messages and counts passages, for the output files."""
+
+    def __init__(self, *, namespace: str, context) -> None:
+        super().__init__("replay_collector", namespace=namespace, context=context)
+        self.latest: dict[str, Any] = {}
+        self.passage_ids: list[str] = []
+        self.diagnostics: dict[str, dict[str, str]] = {}
+        for topic, typ in ((STIFFNESS, StiffnessEstimate), (FORECAST, Forecast), (CROSSING_GEOMETRY, CrossingGeometry)):
+            self.create_subscription(typ, topic, lambda m, t=topic: self.latest.__setitem__(t, m), QOS_STATE)
+        self.create_subscription(PassageMsg, PASSAGES, lambda m: self.passage_ids.append(m.passage_id), QOS_PASSAGES)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diag, 50)
+
+    def on_diag(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            self.diagnostics[s.name] = {"level": int.from_bytes(s.level, "little") if isinstance(s.level, bytes)
+                                        else int(s.level), "message": s.message,
+                                        **{kv.key: kv.value for kv in s.values}}
+
+
+def confined(out_dir: Path, name: str) -> Path:
+    """`out_dir/name`, refusing anything that would land outside out_dir."""
+    base = out_dir.resolve()
+    p = (base / name).resolve()
+    if base != p and base not in p.parents:
+        raise ValueError(f"output {name!r} would be written outside {base}")
+    return p
+
+
+def write_json(path: Path, doc: Any) -> None:
+    """Atomic: a reader never sees half a file."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as f:
+        json.dump(doc, f, indent=1, allow_nan=False)
+        f.write("\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def turnout_of_bag(bag: str) -> str:
+    from turnout_twin.cli import _turnout_of_bag
+    return _turnout_of_bag(bag)
+
+
+def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, params: str = "default",
+               rate: float | None = None, composed: bool = False, view: bool = False,
+               overrides: dict[str, object] | None = None, title: str | None = None,
+               nodes: tuple[str, ...] | None = None, drain_timeout_s: float = 900.0,
+               report: bool = True) -> dict[str, Any]:
+    """Replay `bag` through the node graph into `out_dir`; returns the replay.json document."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if not Path(bag).exists():
+        from turnout_twin.bags import BagError
+        raise BagError(f"{bag}: no such bag")
+    turnout = turnout or turnout_of_bag(bag)
+    rrd = confined(out, "twin.rrd")
+    if rrd.exists():
+        rrd.unlink()
+    ov: dict[str, object] = {"use_sim_time": True, "sensor_qos": "replay", "turnout": turnout,
+                             "rrd_path": str(rrd), "serve": bool(view),
+                             # replay: the final forecast must use the final state, whatever the timing
+                             "rerun_change": 0.0, "run_on_start": False,
+                             "wait_for_stiffness": True}
+    ov.update(overrides or {})
+    spec = GraphSpec(params=params, overrides=ov, **({"nodes": tuple(nodes)} if nodes else {}))
+    expected = [spec.fqn(n) for n in spec.nodes]
+    t0 = time.monotonic()
+    graph = None
+    stop_composed = threading.Event()
+    composed_thread = None
+    if composed:
+        composed_thread = threading.Thread(target=run_composed, args=(spec,), kwargs={"stop": stop_composed},
+                                           name="composed-graph", daemon=True)
+        composed_thread.start()
+    else:
+        graph = GraphProcesses(spec, log_dir=confined(out, "logs"))
+        graph.start()
+    context = rclpy.Context()
+    rclpy.init(context=context, args=["--ros-args", "-p", "use_sim_time:=false"])
+    node = collector = None
+    doc: dict[str, Any] = {}
+    try:
+        node = ReplayNode(namespace=spec.namespace, context=context)
+        collector = Collector(namespace=spec.namespace, context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        executor.add_node(collector)
+        try:
+            summary = replay(node, executor, bag, rate=rate, expected_nodes=expected, drain_timeout_s=drain_timeout_s)
+        except ReplayError:
+            if graph is not None:
+                graph.check()  # a dead node is the better error
+            raise
+        _spin_for_state(executor, node, collector)
+        doc = summary.to_json_dict()
+        doc.update(turnout=turnout, params=str(spec.params_path), composed=composed,
+                   passages=len(collector.passage_ids), passages_unique=len(set(collector.passage_ids)),
+                   received={f"{r.node} {r.input_topic}": r.received for r in node.reports.values()},
+                   diagnostics=collector.diagnostics)
+        state = dict(collector.latest)
+    finally:
+        for n in (node, collector):
+            if n is not None:
+                n.destroy_node()
+        rclpy.try_shutdown(context=context)
+        if graph is not None:
+            doc["exit_codes"] = graph.stop()
+        if composed_thread is not None:
+            stop_composed.set()
+            composed_thread.join(30)
+    files = _write_outputs(out, state, doc, bag=bag, turnout=turnout, report=report,
+                           title=title or f"turnout-twin replay of {bag}")
+    doc["wall_time_total_s"] = round(time.monotonic() - t0, 2)
+    doc["files"] = files
+    write_json(confined(out, "replay.json"), doc)
+    return doc
+
+
+def _spin_for_state(executor, node: ReplayNode, collector: Collector, timeout_s: float = 30.0) -> None:
+    """Until the collector holds each stage's newest output (it is a late-joining, transient-local reader)."""
+    newest = {}
+    for r in node.reports.values():
+        if r.output_topic in (STIFFNESS, FORECAST, CROSSING_GEOMETRY) and r.published:
+            newest[r.output_topic] = max(newest.get(r.output_topic, 0), r.last_output_stamp_ns)
+
+    def have_all() -> bool:
+        return all(t in collector.latest and stamp_ns(collector.latest[t].header.stamp) == s for t, s in newest.items())
+
+    end = time.monotonic() + timeout_s
+    while not have_all() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    if not have_all():
+        raise ReplayError(f"the final state did not reach the collector within {timeout_s:.0f} s")
+
+
+def _write_outputs(out: Path, state: dict, doc: dict, *, bag: str, turnout: str, title: str,
+                   report: bool = True) -> dict[str, str]:
+    files: dict[str, str] = {}
+    docs = {}
+    if STIFFNESS in state:
+        docs["stiffness"] = stiffness_json(state[STIFFNESS])
+    if FORECAST in state:
+        docs["forecast"] = forecast_json(state[FORECAST])
+    if CROSSING_GEOMETRY in state:
+        docs["crossing"] = crossing_json(state[CROSSING_GEOMETRY])
+    for name, d in docs.items():
+        p = confined(out, f"{name}.json")
+        write_json(p, d)
+        files[name] = str(p)
+    rrd = confined(out, "twin.rrd")
+    if rrd.is_file():
+        files["rerun"] = str(rrd)
+    if report and "stiffness" in docs and "forecast" in docs:
+        from turnout_twin.viz.report import write_report
+        files["report"] = str(write_report(out, stiffness=docs["stiffness"], forecast=docs["forecast"],
+                                           reference=_reference(bag, turnout), title=title,
+                                           extra={"bag": bag, "passages detected": doc.get("passages"),
+                                                  "replay wall time, s": doc.get("wall_time_s"),
+                                                  "crossing max vertical change, mm":
+                                                      docs.get("crossing", {}).get("max_vertical_change_mm")}))
+    return files
+
+
+def _reference(bag: str, turnout: str) -> dict:
+    """Reference stiffness for the report: the bag's truth.json if it has one, else the turnout config."""
+    truth = Path(bag) / "truth.json"
+    if truth.is_file():
+        t = json.loads(truth.read_text())
+        return {"source": "truth.json of the bag (seed 004 Table 3 for the demo)", "bearers": t["bearers"]}
+    from turnout_twin.config import load_turnout
+    from turnout_twin.viz.report import reference_from_turnout
+    return reference_from_turnout(load_turnout(turnout))
+
+
+def _print_where(doc: dict, out: Path) -> None:
+    print(f"\nturnout-twin: {doc['passages']} passages, {sum(doc['sent'].values())} messages replayed in "
+          f"{doc['wall_time_s']:.1f} s ({doc.get('speedup_vs_bag_span')}x the bag's time span); outputs in {out}/:",
+          file=sys.stderr)
+    for key, path in doc["files"].items():
+        print(f"  {key:10s} {path}", file=sys.stderr)
+    if "rerun" in doc["files"]:
+        print(f"  open the recording with: rerun {doc['files']['rerun']}", file=sys.stderr)
+
+
+# CLI handlers (turnout_twin.cli imports these lazily) ---------------------------------------------
+def cli_replay(args: argparse.Namespace) -> Any:
+    rate = None if args.max_speed or args.rate is None else args.rate
+    doc = replay_bag(args.bag, args.out, turnout=args.turnout, params=args.params, rate=rate,
+                     composed=args.composed, view=args.view)
+    _print_where(doc, Path(args.out))
+    return doc if args.json else None
+
+
+def cli_demo(args: argparse.Namespace) -> Any:
+    bag = str(_demo_bag())
+    doc = replay_bag(bag, args.out, params="default", composed=False, view=args.view,
+                     title="turnout-twin demo: seed 004 UK site, synthetic campaign")
+    _print_where(doc, Path(args.out))
+    return doc if args.json else None
+
+
+def _demo_bag() -> Path:
+    here = Path(__file__).resolve().parents[2] / DEMO_BAG
+    if here.is_dir():
+        return here
+    from turnout_twin.bags import BagError
+    raise BagError(f"{DEMO_BAG}: the bundled demo bag is missing (looked in {here})")
+
+
+def cli_run(args: argparse.Namespace) -> Any:
+    ov: dict[str, object] = {}
+    if args.turnout:
+        ov["turnout"] = args.turnout
+    if args.rrd:
+        ov["rrd_path"] = str(Path(args.rrd).resolve())
+    if args.view:
+        ov["serve"] = True
+    spec = GraphSpec(params=args.params, namespace=args.namespace, overrides=ov)
+    code = run_composed(spec) if args.composed else run_processes(spec)
+    raise SystemExit(code)

@@ -1,0 +1,240 @@
+"""Replay a field campaign bag into the node graph: raw messages, /clock, flow control.
+
+The bag's raw CDR bytes are published unchanged (no decode/encode round trip) on the
+contract topics under the graph's namespace, each preceded by /clock at its bag time,
+so nodes running with use_sim_time see the campaign's time. Nothing is fire-and-forget:
+reliable QoS with a history deeper than `window`, and no more than `window` messages
+outstanding beyond what the slowest consumer reports handled (turnout_twin.flow). At
+the end the ingest node is asked to analyse the train still open, and the replayer
+waits until every stage has handled everything (drain), printing progress on stderr.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+from turnout_twin_msgs.msg import Progress
+
+from turnout_twin.bags import BagError, read_bag
+from turnout_twin.flow import Pacer, ProgressRecord, drain_status, in_flight, missing_nodes
+from turnout_twin.interfaces import CLOCK, DEFAULT_NAMESPACE, PROGRESS, REPLAY_FLUSH, TOPIC_TYPES
+from turnout_twin.nodes.common import QOS_PROGRESS, QOS_SCANS, QOS_SENSOR_REPLAY, TwinNode
+from turnout_twin.bags.messages import stamp_ns as stamp_ns_of
+from turnout_twin.nodes.convert import to_time
+
+#: raw topics a replay publishes (the contract of a field bag, INTERFACES.md section 2)
+RAW_TOPICS = ("geophone/raw", "accelerometer/raw", "profile/scan")
+
+
+class ReplayError(RuntimeError):
+    """The replay cannot go on (graph not there, timeout); the message says what is missing."""
+
+
+@dataclass
+class ReplaySummary:
+    bag: str
+    sent: dict[str, int] = field(default_factory=dict)
+    skipped: dict[str, int] = field(default_factory=dict)
+    bag_errors: list[str] = field(default_factory=list)
+    bag_span_s: float = 0.0
+    wall_time_s: float = 0.0
+    publish_time_s: float = 0.0
+    drain_time_s: float = 0.0
+    flow_waits: int = 0
+
+    def to_json_dict(self) -> dict:
+        return {"bag": self.bag, "sent": self.sent, "skipped_topics": self.skipped, "bag_errors": self.bag_errors,
+                "bag_span_s": round(self.bag_span_s, 3), "wall_time_s": round(self.wall_time_s, 3),
+                "publish_time_s": round(self.publish_time_s, 3), "drain_time_s": round(self.drain_time_s, 3),
+                "speedup_vs_bag_span": round(self.bag_span_s / self.wall_time_s, 1) if self.wall_time_s else None,
+                "flow_control_waits": self.flow_waits}
+
+
+def _msg_type(msgtype: str):
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+class Progress_:
+    """Progress line on stderr at most every `period_s`, with rate and ETA."""
+
+    def __init__(self, total: int, period_s: float = 2.0, stream=sys.stderr) -> None:
+        self.total, self.period_s, self.stream = total, period_s, stream
+        self.t0 = time.monotonic()
+        self.last = -1e9
+
+    def __call__(self, done: int, note: str = "", force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self.last < self.period_s:
+            return
+        self.last = now
+        el = now - self.t0
+        rate = done / el if el > 0 else 0.0
+        eta = (self.total - done) / rate if rate > 0 else float("nan")
+        pct = 100.0 * done / self.total if self.total else 100.0
+        print(f"replay: {done}/{self.total} messages ({pct:.0f} %), {rate:.0f} msg/s, elapsed {el:.0f} s, "
+              f"ETA {eta:.0f} s{'; ' + note if note else ''}", file=self.stream, flush=True)
+
+
+class ReplayNode(TwinNode):
+    """Publishes a bag into the graph (see the module docstring). Drive it with `replay()`."""
+
+    def __init__(self, *, namespace: str = DEFAULT_NAMESPACE, window: int = 200, **kwargs) -> None:
+        super().__init__("replay", namespace=namespace, **kwargs)
+        if not 1 <= window < QOS_SENSOR_REPLAY.depth:
+            raise ValueError(f"window must be in [1, {QOS_SENSOR_REPLAY.depth}), got {window}")
+        self.window = window
+        self.reports: dict[tuple[str, str], ProgressRecord] = {}
+        self.create_subscription(Progress, PROGRESS, self.on_progress, QOS_PROGRESS)
+        self.clock_pub = self.create_publisher(Clock, CLOCK, 10)
+        self.pubs = {}
+        for name in RAW_TOPICS:
+            qos = QOS_SCANS if name == "profile/scan" else QOS_SENSOR_REPLAY
+            self.pubs[name] = self.create_publisher(_msg_type(TOPIC_TYPES[name]), name, qos)
+        self.flush_client = self.create_client(Trigger, REPLAY_FLUSH)
+
+    def on_progress(self, msg: Progress) -> None:
+        self.reports[(msg.node, msg.input_topic)] = ProgressRecord(
+            msg.node, msg.input_topic, int(msg.received), int(msg.done), int(msg.pending),
+            stamp_ns_of(msg.last_input_stamp), msg.output_topic, int(msg.published), stamp_ns_of(msg.last_output_stamp))
+
+
+def _spin_until(executor: SingleThreadedExecutor, cond: Callable[[], bool], timeout_s: float,
+                tick: Callable[[], None] | None = None) -> bool:
+    end = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > end:
+            return False
+        executor.spin_once(timeout_sec=0.02)
+        if tick is not None:
+            tick()
+    return True
+
+
+def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, *, rate: float | None = None,
+           expected_nodes: Iterable[str] = (), startup_timeout_s: float = 60.0, drain_timeout_s: float = 900.0,
+           stall_timeout_s: float = 120.0, progress: bool = True) -> ReplaySummary:
+    """Publish `bag` into the graph and wait until the graph has drained.
+
+    Args:
+        node, executor: the replay node and an executor it is added to (spun here).
+        rate: x real time; None: as fast as flow control allows.
+        expected_nodes: fully qualified names that must report progress before the first
+            message is sent (e.g. "/turnout/ingest"); the drain waits for them too.
+        startup_timeout_s, drain_timeout_s: how long to wait for the graph.
+        stall_timeout_s: abort if consumers handle nothing for this long while messages are
+            outstanding (a dead consumer would otherwise hang the replay).
+
+    Raises:
+        ReplayError: the graph did not appear, stalled, or did not drain in time.
+        BagError: the bag cannot be opened at all (a damaged tail is reported and skipped).
+    """
+    summary = ReplaySummary(bag=str(bag))
+    expected = list(expected_nodes)
+    t_start = time.monotonic()
+    if not _spin_until(executor, lambda: not missing_nodes(node.reports, expected), startup_timeout_s):
+        raise ReplayError(f"graph not ready after {startup_timeout_s:.0f} s: "
+                          f"no progress report from {', '.join(missing_nodes(node.reports, expected))}")
+    from turnout_twin.bags import bag_summary
+    info = bag_summary(bag)
+    total = sum(v["count"] for v in info["topics"].values())
+    summary.bag_span_s = float(info["duration_s"])
+    pacer = Pacer(rate)
+    show = Progress_(total) if progress else (lambda *a, **k: None)
+    sent = {name: 0 for name in RAW_TOPICS}
+    count = 0
+
+    def errors(err: BagError) -> None:
+        summary.bag_errors.append(str(err))
+        print(f"replay: warning: {err}", file=sys.stderr, flush=True)
+
+    last_clock = -1
+    for m in read_bag(bag, on_error=errors):
+        count += 1
+        if m.name not in node.pubs:
+            summary.skipped[m.topic] = summary.skipped.get(m.topic, 0) + 1
+            continue
+        if m.msgtype != TOPIC_TYPES[m.name]:
+            summary.skipped[m.topic] = summary.skipped.get(m.topic, 0) + 1
+            node.report_bad_input("bag_message", f"{m.topic}: type {m.msgtype}, expected {TOPIC_TYPES[m.name]}")
+            continue
+        delay = pacer.delay(m.stamp_ns, time.monotonic())
+        if delay > 0:
+            _spin_until(executor, lambda: False, delay)
+        if in_flight(node.reports, sent) >= node.window:
+            summary.flow_waits += 1
+            _wait_flow(node, executor, sent, stall_timeout_s, lambda: show(count, "waiting for the graph"))
+        if m.stamp_ns > last_clock:
+            node.clock_pub.publish(Clock(clock=to_time(m.stamp_ns)))
+            last_clock = m.stamp_ns
+        node.pubs[m.name].publish(m.raw)
+        sent[m.name] += 1
+        executor.spin_once(timeout_sec=0)
+        show(count)
+    summary.sent = {k: v for k, v in sent.items() if v}
+    summary.publish_time_s = time.monotonic() - t_start
+    show(count, "all published; waiting for the graph to finish", force=True)
+
+    t_drain = time.monotonic()
+    _wait_flow(node, executor, sent, stall_timeout_s, lambda: None, until_empty=True)
+    if sent["geophone/raw"] or sent["accelerometer/raw"]:
+        _flush_ingest(node, executor, startup_timeout_s)
+    reason = [""]
+
+    def drained() -> bool:
+        ok, reason[0] = drain_status(node.reports, sent, expected=expected)
+        return ok
+
+    last_note = [time.monotonic()]
+
+    def tick() -> None:
+        if progress and time.monotonic() - last_note[0] >= 10.0:
+            last_note[0] = time.monotonic()
+            print(f"replay: graph still busy after {last_note[0] - t_drain:.0f} s: {reason[0]}", file=sys.stderr,
+                  flush=True)
+
+    if not _spin_until(executor, drained, drain_timeout_s, tick=tick):
+        raise ReplayError(f"graph did not finish within {drain_timeout_s:.0f} s: {reason[0]}")
+    summary.drain_time_s = time.monotonic() - t_drain
+    summary.wall_time_s = time.monotonic() - t_start
+    if progress:
+        print(f"replay: done: {count} messages in {summary.wall_time_s:.1f} s "
+              f"({summary.bag_span_s / max(summary.wall_time_s, 1e-9):.0f}x the bag's span of "
+              f"{summary.bag_span_s:.0f} s); graph drained in {summary.drain_time_s:.1f} s", file=sys.stderr)
+    return summary
+
+
+def _wait_flow(node: ReplayNode, executor, sent: dict[str, int], stall_timeout_s: float, tick,
+               until_empty: bool = False) -> None:
+    limit = 0 if until_empty else node.window - 1
+    last = (in_flight(node.reports, sent), time.monotonic())
+    while in_flight(node.reports, sent) > limit:
+        executor.spin_once(timeout_sec=0.02)
+        tick()
+        now_in = in_flight(node.reports, sent)
+        if now_in < last[0]:
+            last = (now_in, time.monotonic())
+        elif time.monotonic() - last[1] > stall_timeout_s:
+            busy = [f"{r.node} on {r.input_topic}: {r.done} handled" for r in node.reports.values()
+                    if r.input_topic in sent]
+            raise ReplayError(f"graph stalled: {now_in} messages outstanding for {stall_timeout_s:.0f} s "
+                              f"(sent {dict(sent)}; {'; '.join(busy) or 'no consumer reports'})")
+
+
+def _flush_ingest(node: ReplayNode, executor, timeout_s: float) -> None:
+    if not node.flush_client.wait_for_service(timeout_sec=timeout_s):
+        raise ReplayError(f"ingest flush service {node.flush_client.srv_name} not available")
+    fut = node.flush_client.call_async(Trigger.Request())
+    if not _spin_until(executor, fut.done, timeout_s):
+        raise ReplayError("ingest flush did not answer")
+    print(f"replay: end of bag: {fut.result().message}", file=sys.stderr, flush=True)
+
+
+__all__ = ["RAW_TOPICS", "ReplayError", "ReplayNode", "ReplaySummary", "replay"]

@@ -1,0 +1,111 @@
+"""rerun bridge node: the twin's state topics -> a rerun recording (.rrd and/or a viewer).
+
+A thin adapter over turnout_twin.viz.recording.TwinRecording: every message is turned
+into arrays and logged at its header stamp (sim time in a replay). State topics are
+transient local, so a bridge started late still gets the newest state. The recording
+is flushed and closed when the node is destroyed (SIGINT/SIGTERM).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from turnout_twin_msgs.msg import CrossingGeometry, Forecast, ProfileScan, StiffnessEstimate
+from turnout_twin_msgs.msg import Passage as PassageMsg
+
+from turnout_twin.bags.messages import stamp_ns
+from turnout_twin.config import load_turnout
+from turnout_twin.interfaces import CROSSING_GEOMETRY, FORECAST, PASSAGES, PROFILE_SCAN, STIFFNESS
+from turnout_twin.nodes.common import QOS_PASSAGES, QOS_SCANS, QOS_STATE, TwinNode, run_node
+from turnout_twin.nodes.convert import passage_arrays, profile_section
+from turnout_twin.viz.recording import TwinRecording
+
+
+class RerunNode(TwinNode):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("rerun", **kwargs)
+        turnout = self.param("turnout", "uk_56e1_1in13_usp", "turnout config (config/turnouts): the plan drawn")
+        rrd = self.param("rrd_path", "", "write the recording to this .rrd file (empty: none)")
+        serve = self.param("serve", False, "stream to a rerun viewer over gRPC bound to 127.0.0.1")
+        port = self.param("serve_port", 9876, "TCP port of the viewer stream (loopback only)", min_value=1024,
+                          max_value=65535)
+        self.turnout = load_turnout(turnout)
+        if rrd:
+            Path(rrd).parent.mkdir(parents=True, exist_ok=True)
+        self.rec = TwinRecording(self.turnout, rrd_path=rrd or None, serve_port=port if serve else None)
+        if serve:
+            self.get_logger().info(f"rerun viewer: rerun --connect {self.rec.uri}")
+        self.rec.log_layout()
+        subs = ((PASSAGES, PassageMsg, self.on_passage, QOS_PASSAGES),
+                (STIFFNESS, StiffnessEstimate, self.on_stiffness, QOS_STATE),
+                (CROSSING_GEOMETRY, CrossingGeometry, self.on_crossing, QOS_STATE),
+                (FORECAST, Forecast, self.on_forecast, QOS_STATE),
+                (PROFILE_SCAN, ProfileScan, self.on_scan, QOS_SCANS))
+        for topic, typ, cb, qos in subs:
+            self.flow_input(topic)
+            self.create_subscription(typ, topic, lambda m, t=topic, c=cb: self._handle(t, c, m), qos)
+        self.set_status(DiagnosticStatus.OK, f"recording to {rrd or '(no file)'}{' and a viewer' if serve else ''}")
+
+    def _handle(self, topic: str, callback, msg) -> None:
+        self.flow_received(topic)
+        try:
+            callback(msg)
+            self.count(f"logged_{topic.replace('/', '_')}")
+        except (ValueError, KeyError) as exc:
+            self.report_bad_input(topic.replace("/", "_"), exc)
+        finally:
+            self.flow_done(topic, stamp_ns(msg.header.stamp))
+
+    def on_passage(self, msg: PassageMsg) -> None:
+        a = passage_arrays(msg)
+        self.rec.log_passage(stamp_ns(msg.header.stamp), msg.passage_id, float(msg.speed_m_per_s),
+                             list(msg.channel_ids), a["channel_x_m"], list(msg.channel_status), a["displacement_m"],
+                             a["axle_loads_n"])
+
+    def on_stiffness(self, msg: StiffnessEstimate) -> None:
+        f = lambda name, dt=float: np.asarray(getattr(msg, name), dtype=dt)  # noqa: E731
+        self.rec.log_stiffness(stamp_ns(msg.header.stamp), list(msg.bearer_ids), list(msg.sides), f("x_m"),
+                               f("trackbed_stiffness_n_per_m"), f("trackbed_stiffness_std_n_per_m"),
+                               f("observed", bool), f("void_suspected", bool), f("change_flagged", bool),
+                               int(msg.passages_used), float(msg.mean_abs_displacement_error_pct))
+
+    def on_crossing(self, msg: CrossingGeometry) -> None:
+        f = lambda name: np.asarray(getattr(msg, name), dtype=float)  # noqa: E731
+        self.rec.log_crossing(stamp_ns(msg.header.stamp), f("section_position_m"), f("vertical_change_m"),
+                              float(msg.dip_depth_m), float(msg.dip_length_m), f("trajectory_x_m"),
+                              f("trajectory_z_m"))
+
+    def on_forecast(self, msg: Forecast) -> None:
+        steps, ids = int(msg.steps), list(msg.bearer_ids)
+
+        def sb(name: str) -> np.ndarray:  # bearer-major in the message -> (steps, bearers)
+            a = np.asarray(getattr(msg, name), float)
+            if a.size != steps * len(ids):
+                raise ValueError(f"Forecast {name}: {a.size} values, expected {steps} x {len(ids)}")
+            return a.reshape(len(ids), steps).T
+
+        f = lambda name: np.asarray(getattr(msg, name), dtype=float)  # noqa: E731
+        self.rec.log_forecast(stamp_ns(msg.header.stamp), f("mgt"), ids, f("bearer_x_m"), sb("settlement_m"),
+                              sb("settlement_p05_m"), sb("settlement_p95_m"), f("crossing_change_m"),
+                              f("crossing_change_p05_m"), f("crossing_change_p95_m"), f("peak_contact_force_n"))
+
+    def on_scan(self, msg: ProfileScan) -> None:
+        s = profile_section(msg)
+        self.rec.log_profile(s.time_ns, s.rail, s.position_m, s.y_m, s.z_m)
+
+    def destroy_node(self) -> None:
+        try:
+            self.rec.flush()
+            self.rec.close()
+        finally:
+            super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(RerunNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
