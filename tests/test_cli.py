@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from turnout_twin.cli import EXIT_NOT_LANDED, build_parser
+from turnout_twin.cli import build_parser
 
 CLI = [str(Path(sys.executable).with_name("turnout-twin"))]
 SUBCOMMANDS = ["demo", "replay", "run", "simulate-passage", "estimate-stiffness", "forecast", "recalibrate",
@@ -71,11 +71,11 @@ def test_forecast_json_contract():
     assert doc["crossing_geometry_change_mm"][-1] > doc["crossing_geometry_change_mm"][0]
 
 
-def test_subcommand_that_has_not_landed_says_so_and_fails():
-    res = run("demo")
-    assert res.returncode == EXIT_NOT_LANDED
-    assert "not available yet" in res.stderr and "issue 7" in res.stderr
-    assert res.stdout == ""
+def test_replay_of_a_missing_bag_is_one_line_error(tmp_path):
+    res = run("replay", str(tmp_path / "nope"), "--out", str(tmp_path / "out"))
+    assert res.returncode == 1
+    assert res.stderr.strip().count("\n") == 0 and "no such bag" in res.stderr
+    assert not (tmp_path / "out" / "logs").exists()  # no graph was started for nothing
 
 
 def test_bag_info_json_and_one_line_error(tmp_path):

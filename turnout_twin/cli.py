@@ -2,8 +2,7 @@
 
 The outermost layer: it parses arguments, loads configs, calls the functional core and
 prints. With --json exactly one JSON document goes to stdout; logs and progress go to
-stderr; failures exit non-zero with a one-line error on stderr. Subcommands whose issue
-has not landed are registered (so --help documents them) but say so and exit 3.
+stderr; failures exit non-zero with a one-line error on stderr.
 """
 from __future__ import annotations
 
@@ -14,20 +13,12 @@ from collections.abc import Callable
 from typing import Any
 
 EXIT_ERROR = 1
-EXIT_NOT_LANDED = 3
 
 Handler = Callable[[argparse.Namespace], Any]
 
 
 class CliError(Exception):
     """A user-facing failure: printed as one line, exit code 1."""
-
-
-def _not_landed(issue: int, what: str) -> Handler:
-    def run(args: argparse.Namespace) -> Any:
-        print(f"turnout-twin {args.command}: not available yet: {what} lands with issue {issue}", file=sys.stderr)
-        raise SystemExit(EXIT_NOT_LANDED)
-    return run
 
 
 def _lazy(module: str, func: str) -> Handler:

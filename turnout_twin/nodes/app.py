@@ -37,7 +37,7 @@ from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.interfaces import CROSSING_GEOMETRY, DIAGNOSTICS, FORECAST, PASSAGES, STIFFNESS
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
 from turnout_twin.nodes.convert import crossing_json, forecast_json, stiffness_json
-from turnout_twin.nodes.graph import GraphProcesses, GraphSpec, run_composed, run_processes
+from turnout_twin.nodes.graph import GraphError, GraphProcesses, GraphSpec, run_composed, run_processes
 from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, replay
 
 DEMO_BAG = "bags/demo_uk_site"
@@ -231,6 +231,18 @@ def _print_where(doc: dict, out: Path) -> None:
 
 
 # CLI handlers (turnout_twin.cli imports these lazily) ---------------------------------------------
+def _user_errors(handler):
+    """Graph and replay failures are user-facing: one line, exit 1 (turnout_twin.cli.CliError)."""
+    def run(args: argparse.Namespace) -> Any:
+        from turnout_twin.cli import CliError
+        try:
+            return handler(args)
+        except (ReplayError, GraphError, ValueError) as exc:
+            raise CliError(str(exc)) from exc
+    return run
+
+
+@_user_errors
 def cli_replay(args: argparse.Namespace) -> Any:
     rate = None if args.max_speed or args.rate is None else args.rate
     doc = replay_bag(args.bag, args.out, turnout=args.turnout, params=args.params, rate=rate,
@@ -239,6 +251,7 @@ def cli_replay(args: argparse.Namespace) -> Any:
     return doc if args.json else None
 
 
+@_user_errors
 def cli_demo(args: argparse.Namespace) -> Any:
     bag = str(_demo_bag())
     doc = replay_bag(bag, args.out, params="default", composed=False, view=args.view,
@@ -255,6 +268,7 @@ def _demo_bag() -> Path:
     raise BagError(f"{DEMO_BAG}: the bundled demo bag is missing (looked in {here})")
 
 
+@_user_errors
 def cli_run(args: argparse.Namespace) -> Any:
     ov: dict[str, object] = {}
     if args.turnout:

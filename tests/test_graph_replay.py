@@ -1,0 +1,125 @@
+"""End to end: a short campaign bag replayed through the real multi-process node graph.
+
+Five node processes (ingest, profile, stiffness, forecast, rerun) and the replayer
+exchange real DDS messages on loopback. Checked: nothing lost (every consumer counts
+what the bag holds), each topic's content (stiffness against the bag's truth, void
+flagged, forecast from the final estimate), the .rrd read back, no packet off loopback,
+and the same bag replayed again, composed in one process, gives identical JSON.
+"""
+from __future__ import annotations
+
+import json
+import statistics
+
+import pytest
+
+from rosutil import tx_packets_off_loopback
+
+pytestmark = pytest.mark.ros
+
+# a fast graph: calibrate on 2 of the 3 passages, a 1-sample forecast to 1 MGT; the campaign is 1 h
+# long, so its start and end scans are two surveys only with a gap under 1 h
+FAST = {"calibration_passages": 2, "samples": 1, "horizon_mgt": 1.0, "series_gap_h": 0.5}
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.ingest.campaign import CampaignSettings, make_campaign
+
+    out = tmp_path_factory.mktemp("campaign") / "uk3"
+    make_campaign(load_turnout("uk_56e1_1in13_usp"), load_traffic("uk_mixed"), out,
+                  CampaignSettings(hours=1.0, seed=7, trains=3))
+    return out
+
+
+@pytest.fixture(scope="module")
+def replayed(bag, tmp_path_factory):
+    from turnout_twin.nodes.app import replay_bag
+
+    out = tmp_path_factory.mktemp("replay")
+    tx0 = tx_packets_off_loopback()
+    doc = replay_bag(str(bag), out, overrides=FAST)
+    tx1 = tx_packets_off_loopback()
+    return out, doc, tx0, tx1
+
+
+def _json(path):
+    return json.loads(path.read_text())
+
+
+def test_nothing_is_lost_and_every_node_exits_cleanly(bag, replayed):
+    from turnout_twin.bags import bag_summary
+
+    out, doc, _, _ = replayed
+    counts = {t.rsplit("/", 2)[-2] + "/" + t.rsplit("/", 1)[-1]: v["count"] for t, v in bag_summary(bag)["topics"].items()}
+    truth = _json(bag / "truth.json")
+    assert doc["sent"] == {"geophone/raw": counts["geophone/raw"], "profile/scan": counts["profile/scan"]}
+    rec = doc["received"]
+    assert rec["/turnout/ingest geophone/raw"] == counts["geophone/raw"]
+    assert rec["/turnout/profile profile/scan"] == counts["profile/scan"]
+    assert rec["/turnout/rerun profile/scan"] == counts["profile/scan"]
+    # every train of the bag became exactly one passage and reached the stiffness node and the bridge
+    assert doc["passages"] == doc["passages_unique"] == len(truth["passages"]) == 3
+    assert rec["/turnout/stiffness passages"] == 3 and rec["/turnout/rerun passages"] == 3
+    assert doc["exit_codes"] == {"ingest": 0, "profile": 0, "stiffness": 0, "forecast": 0, "rerun": 0}
+    assert doc["bag_errors"] == [] and doc["skipped_topics"] == {}
+
+
+def test_no_packet_left_loopback(replayed):
+    _, _, tx0, tx1 = replayed
+    assert tx1 == tx0
+
+
+def test_stiffness_matches_the_bag_truth(bag, replayed):
+    out, _, _, _ = replayed
+    est = _json(out / "stiffness.json")
+    truth = {(b["id"], b["side"]): b for b in _json(bag / "truth.json")["bearers"]}
+    assert est["passages_used"] == 3
+    errs = [abs(b["stiffness_kn_per_mm"] / truth[(b["id"], b["side"])]["trackbed_stiffness_kn_per_mm"] - 1)
+            for b in est["bearers"] if b["observed"] and truth[(b["id"], b["side"])]["channel"]]
+    assert len(errs) == 30                      # every instrumented end is observed
+    assert statistics.median(errs) < 0.10       # measured 5.3 %
+    voids = {(b["id"], b["side"]) for b in est["bearers"] if b["void_suspected"]}
+    assert ("B003", "cess") in voids            # the voided bearer of the truth
+    assert est["mean_abs_displacement_error_pct"] < 2.0
+
+
+def test_forecast_and_crossing_come_from_the_final_state(replayed):
+    out, _, _, _ = replayed
+    est, fc, cr = (_json(out / f"{n}.json") for n in ("stiffness", "forecast", "crossing"))
+    assert fc["stiffness_source"] == est["last_passage_id"]
+    assert fc["start_mgt"] == pytest.approx(est["traffic_mgt"])
+    assert fc["mgt"][-1] == pytest.approx(est["traffic_mgt"] + FAST["horizon_mgt"])
+    assert fc["turnout"] == "uk_56e1_1in13_usp" and fc["traffic"] == "uk_mixed"
+    assert fc["max_settlement_mm"] > 0 and fc["crossing_geometry_change_mm"][-1] > fc["crossing_geometry_change_mm"][0]
+    # the campaign lowered the crossing between its first and last scan series
+    assert cr["scans_used"] > 0 and cr["max_vertical_change_mm"] < 0
+
+
+def test_rrd_holds_the_twin_state(replayed):
+    from turnout_twin.viz import read_rrd
+
+    out, _, _, _ = replayed
+    est = _json(out / "stiffness.json")
+    rrd = read_rrd(out / "twin.rrd")
+    for path in ("plan/bearers", "plan/stiffness", "plan/voids", "stiffness/B021-cess", "displacement/B021-cess",
+                 "forecast/settlement/max", "forecast/crossing/change/median", "trains/speed_kmh", "log"):
+        assert path in rrd["entity_paths"], path
+    assert any(p.startswith("profiles/crossing_nose/") for p in rrd["entity_paths"])
+    b021 = next(b for b in est["bearers"] if b["id"] == "B021" and b["side"] == "cess")
+    series = rrd["scalars"]["stiffness/B021-cess"]
+    assert series["values"][-1] == pytest.approx(b021["stiffness_kn_per_mm"], abs=1e-3)
+    assert len(rrd["scalars"]["trains/speed_kmh"]["values"]) == 3
+    assert rrd["blueprint"]
+
+
+def test_same_bag_composed_gives_identical_json(bag, replayed, tmp_path):
+    """Determinism (issue 8) and the composed graph: one process, the same results to the byte."""
+    from turnout_twin.nodes.app import replay_bag
+
+    out, _, _, _ = replayed
+    doc = replay_bag(str(bag), tmp_path, overrides=FAST, composed=True)
+    assert doc["passages"] == 3
+    for name in ("stiffness.json", "forecast.json", "crossing.json"):
+        assert (tmp_path / name).read_text() == (out / name).read_text(), name
