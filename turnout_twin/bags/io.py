@@ -1,25 +1,36 @@
-"""Read and write rosbag2 bags (MCAP or sqlite3) with the twin's types, via rosbags.
+"""Read and write rosbag2 bags (MCAP or sqlite3) with the twin's types.
 
-Bags written here embed the message definitions (rosbags does), so any rosbag2 tool
-reads them back without turnout_twin_msgs installed. Reading never stops at the
-first broken message: it is reported through `on_error` and skipped.
+Bags written here embed the message definitions (rosbags does) and a CRC32 per MCAP
+chunk, so any rosbag2 tool reads them back without turnout_twin_msgs installed and a
+flipped byte is found. Reading never stops at the first damage: MCAP files are read
+chunk by chunk (`bags.mcap`: a bad chunk is skipped, a recording cut short is read up to
+the cut), other storages through rosbags; every damage is reported through `on_error`
+and reading goes on with what is left.
 """
 from __future__ import annotations
 
 import shutil
+import struct
+import zlib
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+import yaml
+from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter
 
 from turnout_twin.bags.errors import BagError
-from turnout_twin.bags.typestore import typestore
-from turnout_twin.interfaces import DEFAULT_NAMESPACE, full_topic, relative_topic
+from turnout_twin.bags.mcap import McapFile
+from turnout_twin.bags.typestore import bag_typestore, typestore
+from turnout_twin.interfaces import DEFAULT_NAMESPACE, TOPIC_TYPES, full_topic, relative_topic
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+#: rosbags' own chunk size (an MCAP chunk is closed once its records pass it), bytes
+DEFAULT_CHUNK_BYTES = 2**20
+_NO_HASH = "RIHS01_" + "0" * 64
 
 
 @dataclass(frozen=True)
@@ -41,6 +52,33 @@ class BagMessage:
             raise BagError(f"{self.topic} @ {self.stamp_ns} ns: cannot decode {self.msgtype}: {exc}") from exc
 
 
+# --- writing ---------------------------------------------------------------------------------------
+class _CheckedMcapWriter(McapWriter):
+    """rosbags' MCAP storage with a CRC32 per chunk (rosbags writes 0, "not computed", so a
+    flipped byte in an uncompressed chunk would go unnoticed) and a settable chunk size."""
+
+    chunk_bytes = DEFAULT_CHUNK_BYTES
+
+    def write(self, connection: Any, timestamp: int, data: bytes | memoryview) -> None:
+        super().write(connection, timestamp, data)
+        if self.chunk.bio.tell() >= self.chunk_bytes:
+            self.close_chunk()
+
+    def close_chunk(self) -> None:
+        records = self.chunk.bio.getvalue()
+        start = self.bio.tell()
+        super().close_chunk()
+        end = self.bio.tell()
+        # chunk record: opcode u8, length u64, start u64, end u64, uncompressed size u64, CRC u32
+        self.bio.seek(start + 33)
+        self.bio.write(struct.pack("<I", zlib.crc32(records)))
+        self.bio.seek(end)
+
+
+class _Writer(Writer):
+    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _CheckedMcapWriter}
+
+
 class BagWriter:
     """Write messages to a new bag.
 
@@ -51,13 +89,15 @@ class BagWriter:
         overwrite: replace an existing bag directory.
         compress: zstd compression inside the storage (MCAP chunks); every rosbag2/MCAP
             reader decodes it.
+        chunk_bytes: close an MCAP chunk once it holds this many bytes (default 1 MiB);
+            smaller chunks lose less when a recording is cut or a chunk damaged.
 
     Raises:
         BagError: unknown storage, path exists and overwrite is False.
     """
 
     def __init__(self, path: str | Path, *, storage: str = "mcap", namespace: str = DEFAULT_NAMESPACE,
-                 overwrite: bool = False, compress: bool = False) -> None:
+                 overwrite: bool = False, compress: bool = False, chunk_bytes: int | None = None) -> None:
         if storage not in STORAGES:
             raise BagError(f"unknown bag storage {storage!r}; expected one of {sorted(STORAGES)}")
         self.path = Path(path)
@@ -68,22 +108,43 @@ class BagWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.namespace = namespace
         self._store = typestore()
-        self._writer = Writer(self.path, version=9, storage_plugin=STORAGES[storage])
+        self._writer = _Writer(self.path, version=9, storage_plugin=STORAGES[storage])
         if compress:
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.open()
-        self._conns: dict[str, Any] = {}
+        if chunk_bytes is not None and isinstance(self._writer.storage, _CheckedMcapWriter):
+            self._writer.storage.chunk_bytes = max(1, int(chunk_bytes))
+        self._conns: dict[tuple[str, str], Any] = {}
         self.counts: dict[str, int] = {}
 
     def write(self, name: str, msg: Any, stamp_ns: int) -> None:
         """Write `msg` (a rosbags object) on contract name or absolute topic `name`."""
-        topic = full_topic(name, self.namespace)
         msgtype = msg.__msgtype__
-        conn = self._conns.get(topic)
+        self.write_raw(name, msgtype, bytes(self._store.serialize_cdr(msg, msgtype)), stamp_ns)
+
+    def write_raw(self, name: str, msgtype: str, raw: bytes, stamp_ns: int, *, msgdef: str | None = None) -> None:
+        """Write serialized (CDR) bytes of `msgtype`, e.g. messages copied from another bag.
+
+        Args:
+            msgdef: the definition to embed (rosbag2 .msg style) for a type this package
+                does not know; "" embeds none. Ignored for known types.
+
+        Raises:
+            BagError: an unknown type without `msgdef`.
+        """
+        topic = full_topic(name, self.namespace)
+        conn = self._conns.get((topic, msgtype))
         if conn is None:
-            conn = self._writer.add_connection(topic, msgtype, typestore=self._store)
-            self._conns[topic] = conn
-        self._writer.write(conn, int(stamp_ns), bytes(self._store.serialize_cdr(msg, msgtype)))
+            if msgtype in self._store.fielddefs:
+                conn = self._writer.add_connection(topic, msgtype, typestore=self._store)
+            elif msgdef is None:
+                raise BagError(f"{topic}: unknown message type {msgtype!r}: pass its definition (msgdef)")
+            else:
+                store, problems = bag_typestore({msgtype: ("ros2msg", msgdef)})
+                rihs = _NO_HASH if msgtype in problems else store.hash_rihs01(msgtype)
+                conn = self._writer.add_connection(topic, msgtype, msgdef=msgdef, rihs01=rihs)
+            self._conns[(topic, msgtype)] = conn
+        self._writer.write(conn, int(stamp_ns), raw)
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
     def close(self) -> None:
@@ -96,6 +157,165 @@ class BagWriter:
         self.close()
 
 
+# --- reading ---------------------------------------------------------------------------------------
+@dataclass
+class _Topic:
+    """One topic of a bag with one type, over all its files."""
+
+    topic: str
+    msgtype: str
+    encoding: str        # of the embedded definition: "ros2msg", "ros2idl" or ""
+    definition: str
+    count: int
+
+
+class _Decoder:
+    def __init__(self, store: Any, problems: dict[str, str]) -> None:
+        self.store, self.problems = store, problems
+
+    def deserialize(self, raw: bytes, msgtype: str) -> Any:
+        if msgtype in self.problems:
+            raise BagError(self.problems[msgtype])
+        return self.store.deserialize_cdr(raw, msgtype)
+
+
+_FORMATS = {MessageDefinitionFormat.MSG: "ros2msg", MessageDefinitionFormat.IDL: "ros2idl",
+            MessageDefinitionFormat.NONE: ""}
+
+
+class _OpenBag:
+    """The storage files of a bag, open: MCAP through bags.mcap, anything else through rosbags.
+
+    `damage` lists what is wrong with the bag's structure, found on opening.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.damage: list[str] = []
+        self.topics: list[_Topic] = []
+        self.start_ns: int | None = None
+        self.end_ns: int | None = None
+        self._mcaps: list[tuple[McapFile, dict[int, int]]] = []
+        self._reader: Any = None
+        self._reader_conns: dict[int, int] = {}
+        files, storage, expected = self._layout()
+        try:
+            if storage == "mcap":
+                self._open_mcaps(files)
+            else:
+                self._open_rosbags()
+        except BaseException:
+            self.close()
+            raise
+        found = sum(t.count for t in self.topics)
+        if expected is not None and found < expected:
+            self.damage.append(f"{path}: metadata.yaml lists {expected} messages, {found} can be read")
+
+    def _layout(self) -> tuple[list[Path], str, int | None]:
+        """(storage files, storage id, message count of metadata.yaml)."""
+        path = self.path
+        if path.is_file():
+            if path.suffix == ".mcap":
+                return [path], "mcap", None
+            return [path], "rosbags", None
+        meta = path / "metadata.yaml"
+        if not meta.is_file():
+            files = sorted(path.glob("*.mcap"))
+            if not files:
+                raise BagError(f"{path}: cannot open bag: no metadata.yaml and no .mcap file")
+            self.damage.append(f"{path}: no metadata.yaml (the recorder did not close the bag?); "
+                               f"read the {len(files)} .mcap file(s) found")
+            return files, "mcap", None
+        try:
+            info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+            storage = str(info["storage_identifier"])
+            names = [Path(str(p)).name for p in info["relative_file_paths"]]
+            mode = str(info.get("compression_mode") or "").lower()
+            expected = int(info.get("message_count", 0)) or None
+        except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+            raise BagError(f"{path}: cannot open bag: metadata.yaml unusable: {exc}") from exc
+        if storage != "mcap" or mode in ("file", "message"):
+            return [], "rosbags", expected
+        files = []
+        for name in names:
+            if (path / name).is_file():
+                files.append(path / name)
+            else:
+                self.damage.append(f"{path}: {name}, listed in metadata.yaml, is missing; skipped")
+        if not files:
+            raise BagError(f"{path}: cannot open bag: none of its files ({', '.join(names)}) exists")
+        return files, "mcap", expected
+
+    def _topic_index(self, topic: str, msgtype: str, encoding: str, definition: str) -> int:
+        for i, t in enumerate(self.topics):
+            if t.topic == topic and t.msgtype == msgtype:
+                if not t.definition and definition:
+                    t.encoding, t.definition = encoding, definition
+                return i
+        self.topics.append(_Topic(topic, msgtype, encoding, definition, 0))
+        return len(self.topics) - 1
+
+    def _open_mcaps(self, files: list[Path]) -> None:
+        for f in files:
+            try:
+                m = McapFile(f)
+            except BagError as exc:
+                if len(files) == 1:
+                    raise BagError(f"{self.path}: cannot open bag: {exc}") from exc
+                self.damage.append(f"{exc}; skipped")
+                continue
+            idx = {}
+            for cid, ch in m.channels.items():
+                idx[cid] = self._topic_index(ch.topic, ch.msgtype, ch.schema_encoding, ch.schema_data)
+                self.topics[idx[cid]].count += m.counts.get(cid, 0)
+            self.damage += m.damage
+            self._mcaps.append((m, idx))
+            if m.start_ns is not None and m.end_ns is not None:
+                self.start_ns = m.start_ns if self.start_ns is None else min(self.start_ns, m.start_ns)
+                self.end_ns = m.end_ns if self.end_ns is None else max(self.end_ns, m.end_ns)
+        if not self._mcaps:
+            raise BagError(f"{self.path}: cannot open bag: no readable .mcap file")
+
+    def _open_rosbags(self) -> None:
+        try:
+            self._reader = Reader(self.path)
+            self._reader.open()
+        except Exception as exc:  # noqa: BLE001 - rosbags raises ReaderError and plain OSError/KeyError variants
+            self._reader = None
+            raise BagError(f"{self.path}: cannot open bag: {exc}") from exc
+        for c in self._reader.connections:
+            i = self._topic_index(c.topic, c.msgtype, _FORMATS.get(c.msgdef.format, ""), c.msgdef.data or "")
+            self.topics[i].count += c.msgcount
+            self._reader_conns[c.id] = i
+        if self._reader.message_count:
+            self.start_ns, self.end_ns = self._reader.start_time, self._reader.end_time - 1
+
+    def messages(self, topics: set[int], on_damage: Callable[[str], None]) -> Iterator[tuple[int, int, bytes]]:
+        """(topic index, log time ns, raw) of the selected topics, in time order per file."""
+        for m, idx in self._mcaps:
+            chans = [cid for cid, i in idx.items() if i in topics]
+            if chans:
+                for t, cid, data in m.messages(chans, on_damage):
+                    yield idx[cid], t, data
+        if self._reader is not None:
+            conns = [c for c in self._reader.connections if self._reader_conns[c.id] in topics]
+            if not conns:
+                return
+            try:
+                for c, t, data in self._reader.messages(connections=conns):
+                    yield self._reader_conns[c.id], int(t), bytes(data)
+            except Exception as exc:  # noqa: BLE001 - a damaged database: report, keep what was read
+                on_damage(f"{self.path}: bag damaged after the messages read so far: {exc}")
+
+    def close(self) -> None:
+        for m, _ in self._mcaps:
+            m.close()
+        self._mcaps = []
+        if self._reader is not None:
+            self._reader.close()
+            self._reader = None
+
+
 def read_bag(path: str | Path, *, names: Iterable[str] | None = None, namespace: str | None = None,
              on_error: Callable[[BagError], None] | None = None) -> Iterator[BagMessage]:
     """Yield the messages of a bag in time order.
@@ -103,9 +323,13 @@ def read_bag(path: str | Path, *, names: Iterable[str] | None = None, namespace:
     Args:
         path: bag directory (or a single .mcap / .db3 file).
         names: contract names to keep (e.g. {"geophone/raw"}); None keeps everything.
+            With names, a contract topic of another type than the contract's is skipped
+            (reported).
         namespace: only topics under this namespace count as contract topics (None: any).
-        on_error: called with a BagError for each part of the bag that cannot be read;
-            reading goes on. Without it, the first error is raised.
+        on_error: called with a BagError for each part of the bag that cannot be read (a
+            damaged chunk, a recording cut short, a contract topic whose embedded
+            definition differs from this version's); reading goes on. Without it, the
+            first one is raised where reading meets it.
 
     Raises:
         BagError: the bag does not exist or cannot be opened at all.
@@ -114,39 +338,81 @@ def read_bag(path: str | Path, *, names: Iterable[str] | None = None, namespace:
     if not path.exists():
         raise BagError(f"{path}: no such bag")
     wanted = set(names) if names is not None else None
+
+    def report(text: str) -> None:
+        err = BagError(text)
+        if on_error is None:
+            raise err
+        on_error(err)
+
+    bag = _OpenBag(path)
     try:
-        reader = AnyReader([path], default_typestore=typestore())
-        reader.open()
-    except Exception as exc:  # noqa: BLE001 - rosbags raises ReaderError and plain OSError/KeyError variants
-        raise BagError(f"{path}: cannot open bag: {exc}") from exc
-    try:
-        conns = []
-        for c in reader.connections:
-            name = relative_topic(c.topic, namespace)
-            if wanted is None or name in wanted:
-                conns.append(c)
-        try:
-            for conn, stamp, raw in reader.messages(connections=conns):
-                yield BagMessage(conn.topic, relative_topic(conn.topic, namespace), conn.msgtype, int(stamp),
-                                 bytes(raw), reader)
-        except BagError:
-            raise
-        except Exception as exc:  # noqa: BLE001 - truncated/corrupt chunk: report, keep what was read
-            err = BagError(f"{path}: bag damaged after the messages read so far: {exc}")
-            if on_error is None:
-                raise err from exc
-            on_error(err)
+        store, problems = bag_typestore({t.msgtype: (t.encoding, t.definition) for t in bag.topics})
+        decoder = _Decoder(store, problems)
+        selected = set()
+        for i, t in enumerate(bag.topics):
+            name = relative_topic(t.topic, namespace)
+            if wanted is not None and name not in wanted:
+                continue
+            if wanted is not None and t.msgtype != TOPIC_TYPES[name]:
+                report(f"{path}: {t.topic}: type {t.msgtype}, the contract's is {TOPIC_TYPES[name]}; "
+                       f"its {t.count} messages skipped")
+                continue
+            if name is not None and t.msgtype in problems:
+                report(f"{path}: {t.topic} ({t.msgtype}): {problems[t.msgtype]}; its {t.count} messages skipped")
+                continue
+            selected.add(i)
+        for i, stamp, raw in bag.messages(selected, report):
+            t = bag.topics[i]
+            yield BagMessage(t.topic, relative_topic(t.topic, namespace), t.msgtype, stamp, raw, decoder)
+        for text in bag.damage:
+            report(text)
     finally:
-        reader.close()
+        bag.close()
 
 
-def bag_summary(path: str | Path) -> dict[str, Any]:
-    """Topics, types, counts and time span of a bag (JSON-able)."""
+def bag_summary(path: str | Path, *, verify: bool = False) -> dict[str, Any]:
+    """Topics, types, counts and time span of a bag (JSON-able), and what is damaged.
+
+    Counts come from the bag's index (or, for a cut recording, from what precedes the
+    cut). With `verify`, every chunk is read and checked, counts are those readable, and
+    damaged chunks are listed.
+
+    Returns:
+        {"path", "start_ns", "end_ns", "duration_s", "topics": {topic: {"type", "count"
+        [, "problem"]}}, "damage": [text, ...]}: "problem" says why a topic's messages
+        cannot be decoded (unknown type without definition ...).
+
+    Raises:
+        BagError: the bag does not exist or cannot be opened at all.
+    """
     path = Path(path)
+    if not path.exists():
+        raise BagError(f"{path}: no such bag")
+    bag = _OpenBag(path)
     try:
-        with AnyReader([path], default_typestore=typestore()) as reader:
-            topics = {c.topic: {"type": c.msgtype, "count": c.msgcount} for c in reader.connections}
-            return {"path": str(path), "start_ns": reader.start_time, "end_ns": reader.end_time,
-                    "duration_s": (reader.end_time - reader.start_time) / 1e9, "topics": topics}
-    except Exception as exc:  # noqa: BLE001
-        raise BagError(f"{path}: cannot open bag: {exc}") from exc
+        _, problems = bag_typestore({t.msgtype: (t.encoding, t.definition) for t in bag.topics})
+        damage = list(bag.damage)
+        counts = [t.count for t in bag.topics]
+        start, end = bag.start_ns, bag.end_ns
+        if verify:
+            counts = [0] * len(bag.topics)
+            start = end = None
+            for i, t_ns, _ in bag.messages(set(range(len(bag.topics))), damage.append):
+                counts[i] += 1
+                start = t_ns if start is None else min(start, t_ns)
+                end = t_ns if end is None else max(end, t_ns)
+        topics = {}
+        for t, n in zip(bag.topics, counts):
+            entry: dict[str, Any] = {"type": t.msgtype, "count": n}
+            if t.msgtype in problems:
+                entry["problem"] = problems[t.msgtype]
+            topics[t.topic] = entry
+        if start is None or end is None:
+            start = end = 0
+        else:
+            end += 1  # rosbag2 convention: the end is just after the last message
+        return {"path": str(path), "start_ns": start, "end_ns": end, "duration_s": (end - start) / 1e9,
+                "topics": topics, "damage": damage}
+    finally:
+        bag.close()

@@ -76,11 +76,16 @@ def load_yaml(path: Path, label: str) -> Node:
     except OSError as exc:
         raise ConfigError(f"{label}: cannot read file: {exc.strerror or exc}", file=label) from exc
     try:
+        # safe_load builds plain data only: a tag such as !!python/object/apply is an
+        # error, never a call (configs come from users)
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if isinstance(exc, yaml.constructor.ConstructorError):
+            raise ConfigError(f"{label}: unsupported YAML tag at {where} ({problem}): configs are plain YAML, "
+                              f"read with safe loading", file=label) from exc
         raise ConfigError(f"{label}: YAML syntax error at {where}: {problem}", file=label) from exc
     return Node(data, label, "")
 

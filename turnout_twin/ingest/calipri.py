@@ -16,7 +16,9 @@ vertical z per profile point, in the unit of `# units:` (mm, the device's defaul
     ...
 
 A new `# rail:` line after points starts the next section. Semicolon-separated files
-may use decimal commas (`-12,00;-3,210`), as European exports do. Errors name the file,
+may use decimal commas (`-12,00;-3,210`), as European exports do; every row has as many
+values as the header (a comma-separated row with decimal commas has four, and is an
+error, not a misread point). A UTF-8 byte-order mark is accepted. Errors name the file,
 the line and what was expected.
 """
 from __future__ import annotations
@@ -28,11 +30,16 @@ from pathlib import Path
 
 import numpy as np
 
+from turnout_twin.bags.limits import MAX_PROFILE_POINTS
 from turnout_twin.interfaces import RAIL_NAMES
 
 REQUIRED_KEYS = ("rail", "position_m", "measured_at")
 UNITS = {"mm": 1e-3, "m": 1.0}
-MAX_POINTS = 20_000
+MAX_POINTS = MAX_PROFILE_POINTS
+#: largest |y| or |z| of a profile point, m: a rail head is about 0.07 m wide and a crossing
+#: nose with its wing rails about 0.2 m, so a point farther out means the wrong `# units:`
+#: (mm values declared as m) or a corrupt export
+MAX_ABS_COORDINATE_M = 0.5
 
 
 class CalipriError(ValueError):
@@ -70,18 +77,21 @@ def read_calipri_csv(path: str | Path) -> list[ProfileSection]:
 
     Raises:
         CalipriError: unreadable file, missing metadata key, unknown rail, bad number,
-            fewer than 2 points, non-increasing y, more than MAX_POINTS points.
+            a row with another number of values than the header, fewer than 2 points,
+            non-increasing y, more than MAX_POINTS points, a point beyond
+            MAX_ABS_COORDINATE_M (wrong units).
     """
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
         raise CalipriError(f"{path}: cannot read: {exc}") from exc
     sections: list[ProfileSection] = []
     meta: dict[str, tuple[str, int]] = {}
-    points: list[tuple[float, float]] = []
+    points: list[tuple[float, float, int]] = []
     start_line = 1
     delimiter = None
+    n_cols = 2
 
     def close(end_line: int) -> None:
         if not meta and not points:
@@ -107,17 +117,20 @@ def read_calipri_csv(path: str | Path) -> list[ProfileSection]:
             cols = [c.strip().lower() for c in line.split(delimiter)]
             if cols[:2] != ["y", "z"]:
                 raise CalipriError(f"{path}:{no}: expected the header row 'y{delimiter}z', got {line!r}")
+            n_cols = len(cols)
             continue
         parts = line.split(delimiter)
-        if len(parts) < 2:
-            raise CalipriError(f"{path}:{no}: expected 2 values separated by {delimiter!r}, got {line!r}")
+        if len(parts) != n_cols:
+            hint = " (decimal commas need ';' as the separator)" if delimiter == "," and len(parts) > n_cols else ""
+            raise CalipriError(f"{path}:{no}: expected {n_cols} values separated by {delimiter!r} as in the header, "
+                               f"got {len(parts)} in {line!r}{hint}")
         try:
             vals = [float(p.strip().replace(",", ".") if delimiter == ";" else p.strip()) for p in parts[:2]]
         except ValueError:
             raise CalipriError(f"{path}:{no}: expected numbers y{delimiter}z, got {line!r}") from None
         if not all(math.isfinite(v) for v in vals):
             raise CalipriError(f"{path}:{no}: non-finite value in {line!r}")
-        points.append((vals[0], vals[1]))
+        points.append((vals[0], vals[1], no))
         if len(points) > MAX_POINTS:
             raise CalipriError(f"{path}:{no}: section has more than {MAX_POINTS} points")
     close(len(lines))
@@ -127,7 +140,7 @@ def read_calipri_csv(path: str | Path) -> list[ProfileSection]:
 
 
 def _build(path: Path, first: int, last: int, meta: dict[str, tuple[str, int]],
-           points: list[tuple[float, float]]) -> ProfileSection:
+           points: list[tuple[float, float, int]]) -> ProfileSection:
     where = f"{path}:{first}-{last}"
     for key in REQUIRED_KEYS:
         if key not in meta:
@@ -139,7 +152,9 @@ def _build(path: Path, first: int, last: int, meta: dict[str, tuple[str, int]],
     try:
         position = float(pos_text)
     except ValueError:
-        raise CalipriError(f"{path}:{pos_line}: position_m: expected a number in m, got {pos_text!r}") from None
+        position = math.nan
+    if not math.isfinite(position):
+        raise CalipriError(f"{path}:{pos_line}: position_m: expected a number in m (finite), got {pos_text!r}")
     time_text, time_line = meta["measured_at"]
     try:
         time_ns = parse_time_ns(time_text)
@@ -150,9 +165,20 @@ def _build(path: Path, first: int, last: int, meta: dict[str, tuple[str, int]],
         raise CalipriError(f"{path}:{unit_line}: units: expected one of {sorted(UNITS)}, got {unit_text!r}")
     if len(points) < 2:
         raise CalipriError(f"{where}: section at {position} m has {len(points)} points (need at least 2)")
-    arr = np.asarray(points, dtype=float) * UNITS[unit_text]
-    if np.any(np.diff(arr[:, 0]) <= 0):
-        raise CalipriError(f"{where}: y must increase strictly along the profile")
+    arr = np.asarray([p[:2] for p in points], dtype=float) * UNITS[unit_text]
+    line_of = [p[2] for p in points]
+    step = np.diff(arr[:, 0])
+    if np.any(step <= 0):
+        k = int(np.argmax(step <= 0)) + 1
+        what = "repeats" if step[k - 1] == 0 else "is below"
+        raise CalipriError(f"{path}:{line_of[k]}: y = {points[k][0]:g} {unit_text} {what} the previous point's "
+                           f"{points[k - 1][0]:g} (line {line_of[k - 1]}): y must increase strictly along the profile")
+    far = np.abs(arr[:, :2]) > MAX_ABS_COORDINATE_M
+    if far.any():
+        k, c = (int(v) for v in np.argwhere(far)[0])
+        raise CalipriError(f"{path}:{line_of[k]}: {'yz'[c]} = {points[k][c]:g} {unit_text} lies more than "
+                           f"{MAX_ABS_COORDINATE_M:g} m from the rail axis: wrong '# units:' (mm values declared "
+                           f"as {unit_text}?) or a corrupt export")
     return ProfileSection(rail=rail, position_m=position, time_ns=time_ns, y_m=arr[:, 0], z_m=arr[:, 1],
                           turnout_id=meta.get("turnout_id", ("", 0))[0], source=where,
                           meta={k: v for k, (v, _) in meta.items()})

@@ -11,8 +11,11 @@ confirm the train has gone.
 
 Bad blocks raise StreamError (the caller counts and reports them) and leave the stream
 as it was: time going backwards, a duplicate stamp, a sample-rate change, a block
-inconsistent in itself. Gaps up to `max_gap_s` stay NaN (the passage screening bridges
-or rejects them per channel); a longer gap ends any open window.
+inconsistent in itself, values no bearer can produce (`SignalLimits`: wrong units, a
+broken sensor), a block mostly NaN/inf (a NaN storm), more distinct channels than
+`bags.limits.MAX_STREAM_CHANNELS`. Gaps up to `max_gap_s` stay NaN (the passage
+screening bridges or rejects them per channel); a longer gap ends any open window, and
+a gap of seconds or more (a paused recording, a logger restart) is skipped, not buffered.
 """
 from __future__ import annotations
 
@@ -21,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from turnout_twin.bags.limits import MAX_SAMPLE_RATE_HZ, MAX_STREAM_CHANNELS
 from turnout_twin.ingest.passage import PassageWindow
 
 
@@ -56,12 +60,49 @@ class DetectorParams:
     noise_frames: int = 600           # quiet frames behind the noise floor estimate (60 s)
 
 
+@dataclass(frozen=True)
+class SignalLimits:
+    """Physical plausibility of raw samples; a block beyond it is refused, naming channel and value.
+
+    The ranges catch wrong units and broken sensors, not track defects: they sit far above
+    anything a bearer does, and a few NaN samples (dropouts) stay for the passage screening
+    to bridge or reject per channel.
+    """
+
+    #: bearer velocity (geophone output), m/s. The demo campaign (84 km/h over a voided
+    #: bearer) peaks at 0.11 m/s and its 16-bit logger spans +-0.3 m/s; mm/s published as
+    #: m/s puts a passage at 5-100 "m/s". (A quiet stretch in mm/s stays within the range:
+    #: the first train shows the error.)
+    geophone_max_abs_m_per_s: float = 1.0
+    #: bearer acceleration, m/s^2 (about 200 g). The synthetic crossing campaign
+    #: (at_60e1_500_1in12, ER20 at 125 km/h, 2 kHz) peaks at 67 m/s^2; impacts at a worn
+    #: crossing reach a few times that (assumption: no seed gives a bearer maximum), and
+    #: mm/s^2 published as m/s^2 is 1000x off.
+    accelerometer_max_abs_m_per_s2: float = 2000.0
+    #: more non-finite values (NaN, inf) than this fraction of a block is a NaN storm
+    max_nonfinite_fraction: float = 0.5
+
+    def max_abs(self, kind: str) -> tuple[float, str, str]:
+        """(limit, unit, field name) for a sensor kind.
+
+        Raises:
+            ValueError: unknown kind.
+        """
+        if kind == "geophone":
+            return self.geophone_max_abs_m_per_s, "m/s", "geophone_max_abs_m_per_s"
+        if kind == "accelerometer":
+            return self.accelerometer_max_abs_m_per_s2, "m/s^2", "accelerometer_max_abs_m_per_s2"
+        raise ValueError(f"no plausibility limit for sensor kind {kind!r}; expected geophone or accelerometer")
+
+
 class SensorStream:
     """Stream assembler and train detector for one sensor kind ("geophone" or "accelerometer")."""
 
-    def __init__(self, kind: str, params: DetectorParams | None = None) -> None:
+    def __init__(self, kind: str, params: DetectorParams | None = None, limits: SignalLimits | None = None) -> None:
         self.kind = kind
         self.p = params or DetectorParams()
+        self.limits = limits or SignalLimits()
+        self._max_abs = self.limits.max_abs(kind)
         self.fs: float | None = None
         self.origin_ns: int | None = None
         self.channels: list[str] = []
@@ -83,23 +124,34 @@ class SensorStream:
         """Place a block; return the passage windows completed by it.
 
         Raises:
-            StreamError: (and the stream is unchanged) on a sample-rate change, a stamp at or
-                before a channel's previous block, or data not (len(channel_ids), N).
+            StreamError: (and the stream is unchanged) on a sample-rate change or one outside
+                (0, MAX_SAMPLE_RATE_HZ], a stamp at or before a channel's previous block, data
+                not (len(channel_ids), N), more non-finite values than
+                SignalLimits.max_nonfinite_fraction, a value beyond the kind's SignalLimits
+                range, a new channel beyond MAX_STREAM_CHANNELS.
         """
         data = np.asarray(data, dtype=float)
         if data.ndim != 2 or data.shape[0] != len(channel_ids) or data.shape[1] == 0:
             raise StreamError(f"block at {t0_ns} ns: data shape {data.shape} does not match {len(channel_ids)} channels")
         if len(set(channel_ids)) != len(channel_ids):
             raise StreamError(f"block at {t0_ns} ns: repeated channel ids {channel_ids}")
-        if self.fs is None:
-            self.fs, self.origin_ns = float(fs), int(t0_ns)
-        elif abs(fs - self.fs) > 1e-9 * self.fs:
+        if not (np.isfinite(fs) and 0 < fs <= MAX_SAMPLE_RATE_HZ):
+            raise StreamError(f"block at {t0_ns} ns: sample rate {fs} Hz outside (0, {MAX_SAMPLE_RATE_HZ:g}] Hz "
+                              f"(MAX_SAMPLE_RATE_HZ)")
+        if self.fs is not None and abs(fs - self.fs) > 1e-9 * self.fs:
             raise StreamError(f"block at {t0_ns} ns: sample rate {fs} Hz differs from the stream's {self.fs} Hz")
         for cid in channel_ids:
             last = self._stamps.get(cid)
             if last is not None and t0_ns <= last:
                 what = "duplicate stamp" if t0_ns == last else "time went backwards"
                 raise StreamError(f"block at {t0_ns} ns, channel {cid}: {what} (previous block at {last} ns)")
+        n_new = sum(cid not in self._row for cid in channel_ids)
+        if len(self.channels) + n_new > MAX_STREAM_CHANNELS:
+            raise StreamError(f"block at {t0_ns} ns: {n_new} new channel ids would make {len(self.channels) + n_new} "
+                              f"channels, more than the limit of {MAX_STREAM_CHANNELS} (MAX_STREAM_CHANNELS)")
+        self._check_values(t0_ns, channel_ids, data)
+        if self.fs is None:
+            self.fs, self.origin_ns = float(fs), int(t0_ns)
         start = int(round((t0_ns - self.origin_ns) * self.fs / 1e9))
         end = start + data.shape[1]
         for cid in channel_ids:
@@ -112,12 +164,47 @@ class SensorStream:
             if any(c in self._written for c in channel_ids) else 0.0
         if gap_s > self.p.max_gap_s and self._train_start is not None:
             out += self._close_train(forced=True)
+        if self._written:
+            newest = max(self._written.values())
+            if (start - newest) / self.fs > max(self.p.max_gap_s, self.p.pre_s + 2.0):
+                out += self._skip_gap(start, newest)
         self._ensure(channel_ids, end)
         for k, cid in enumerate(channel_ids):
             self._buf[self._row[cid], start - self._buf_start:end - self._buf_start] = data[k]
             self._written[cid] = end
             self._stamps[cid] = int(t0_ns)
         out += self._detect()
+        return out
+
+    def _check_values(self, t0_ns: int, channel_ids: list[str], data: np.ndarray) -> None:
+        """NaN storms and values beyond the physical range (SignalLimits)."""
+        finite = np.isfinite(data)
+        n_bad = data.size - int(np.count_nonzero(finite))
+        lim = self.limits.max_nonfinite_fraction
+        if n_bad > lim * data.size:
+            raise StreamError(f"block at {t0_ns} ns: {n_bad} of {data.size} values are NaN or inf "
+                              f"({100 * n_bad / data.size:.0f} %, more than the {100 * lim:g} % of "
+                              f"SignalLimits.max_nonfinite_fraction): NaN storm, block refused")
+        peak = np.max(np.abs(np.where(finite, data, 0.0)), axis=1)
+        limit, unit, name = self._max_abs
+        if np.any(peak > limit):
+            k = int(np.argmax(peak))
+            raise StreamError(f"block at {t0_ns} ns, channel {channel_ids[k]}: |value| {peak[k]:.4g} {unit} exceeds "
+                              f"the {self.kind} limit of {limit:g} {unit} (SignalLimits.{name}): wrong units "
+                              f"(e.g. mm/s published as m/s) or a broken sensor; block refused")
+
+    def _skip_gap(self, start: int, newest: int) -> list[PassageWindow]:
+        """Jump over a long gap in all channels instead of buffering it as NaN (a paused
+        recording would otherwise cost channels x gap samples of memory)."""
+        out = self._detect(upto=newest)
+        if self._train_start is not None:
+            out += self._close_train(forced=True)
+        F = self._frame_len()
+        # a second of slack before the new block, as in _detect, for a logger a little behind
+        frame = max(self._frame, (start - int(self.fs)) // F)
+        self._frame = frame
+        self._buf_start = frame * F
+        self._buf = np.full((len(self.channels), 0), np.nan)
         return out
 
     def flush(self) -> list[PassageWindow]:
@@ -145,13 +232,14 @@ class SensorStream:
     def _frame_len(self) -> int:
         return max(1, int(round(self.p.frame_s * self.fs)))
 
-    def _detect(self) -> list[PassageWindow]:
+    def _detect(self, upto: int | None = None) -> list[PassageWindow]:
+        """Evaluate the frames that are complete; `upto`: every frame before this sample."""
         out: list[PassageWindow] = []
         F = self._frame_len()
-        newest = max(self._written.values())
-        # a frame is evaluated once the newest data is a second past it (a slow logger may lag)
-        lag = int(self.fs)
-        ready = (newest - lag) // F - self._frame
+        if upto is None:
+            # a frame is evaluated once the newest data is a second past it (a slow logger may lag)
+            upto = max(self._written.values()) - int(self.fs)
+        ready = upto // F - self._frame
         if ready <= 0:
             return out
         lo = self._frame * F - self._buf_start

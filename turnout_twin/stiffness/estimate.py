@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from turnout_twin.bags import BagError, read_bag, sensor_block_array, stamp_ns
+from turnout_twin.bags import BagError, MessageError, read_bag, sensor_block_array, stamp_ns
 from turnout_twin.config import SIDES, Turnout, Vehicle
 from turnout_twin.ingest.passage import PassageError, PassageParams, analyse_passage
-from turnout_twin.ingest.stream import SensorStream, StreamError
+from turnout_twin.ingest.stream import SensorStream, SignalLimits, StreamError
 from turnout_twin.interfaces import SENSOR_KINDS
 from turnout_twin.stiffness.calibrate import (CalibrationResult, CalibrationSettings, _regularisation, calibrate,
                                               calibration_track)
@@ -35,23 +35,32 @@ from turnout_twin.stiffness.tracker import StiffnessTracker, TrackerSettings
 
 @dataclass
 class BagPassages:
-    """Passages found in a bag and what was rejected on the way (counted, with reasons)."""
+    """Passages found in a bag and what was rejected on the way (counted, with reasons).
+
+    `blocks` counts the sensor blocks read, `bad_blocks` those refused (message contract,
+    stream checks), `bag_damage` the damaged parts of the bag file (chunks, a cut tail);
+    `rejected` holds one line per refusal, damage and passage window without a passage.
+    """
 
     passages: list[PassageData]
     rejected: list[str] = field(default_factory=list)
     blocks: int = 0
     bad_blocks: int = 0
+    bag_damage: int = 0
 
 
 def passages_from_bag(bag: str | Path, turnout: Turnout, vehicles: dict[str, Vehicle], *,
-                      params: PassageParams | None = None, say: Callable[[str], None] | None = None) -> BagPassages:
-    """Detect and analyse every passage in a bag. Bad blocks and windows are reported, not fatal.
+                      params: PassageParams | None = None, limits: SignalLimits | None = None,
+                      say: Callable[[str], None] | None = None) -> BagPassages:
+    """Detect and analyse every passage in a bag. Bad blocks, bag damage and windows without
+    a passage are counted and reported, not fatal.
 
     Raises:
         BagError: the bag cannot be opened.
     """
     say = say or (lambda m: None)
-    streams = {kind: SensorStream(kind) for kind in SENSOR_KINDS}
+    streams = {kind: SensorStream(kind, limits=limits) for kind in SENSOR_KINDS}
+    kind_of = {topic: kind for kind, topic in SENSOR_KINDS.items()}
     chans = {c.id: c for c in turnout.channels}
     x_of = {c.id: float(turnout.bearer_x_m[c.bearer_index]) for c in turnout.channels}
     out = BagPassages([])
@@ -68,6 +77,7 @@ def passages_from_bag(bag: str | Path, turnout: Turnout, vehicles: dict[str, Veh
                 f"{sum(s != 'ok' for s in p.channel_status)} channels not used")
 
     def on_error(err: BagError) -> None:
+        out.bag_damage += 1
         out.rejected.append(str(err))
 
     for m in read_bag(bag, names=set(SENSOR_KINDS.values()), on_error=on_error):
@@ -75,6 +85,8 @@ def passages_from_bag(bag: str | Path, turnout: Turnout, vehicles: dict[str, Veh
         try:
             msg = m.decode()
             data = sensor_block_array(msg)
+            if msg.sensor_kind != kind_of[m.name]:
+                raise MessageError(f"SensorBlock.sensor_kind: {msg.sensor_kind!r} on the {kind_of[m.name]} topic")
             analyse(streams[msg.sensor_kind].add_block(stamp_ns(msg.header.stamp), msg.sample_rate_hz,
                                                        list(msg.channel_ids), data))
         except (BagError, StreamError, ValueError, KeyError) as exc:
@@ -128,6 +140,7 @@ class StiffnessEstimate:
                 "mean_abs_displacement_error_pct": float(self.calibration.mean_abs_error_pct),
                 "first_estimate_displacement_error_pct": float(self.calibration.mean_abs_error_pct_first),
                 "passages": self.history, "rejected": self.bag.rejected, "bad_blocks": self.bag.bad_blocks,
+                "bag_damage": self.bag.bag_damage,
                 "calibration_wall_time_s": float(self.calibration.wall_time_s), "wall_time_s": float(self.wall_time_s)}
 
 

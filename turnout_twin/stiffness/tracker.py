@@ -65,7 +65,17 @@ class StiffnessTracker:
     def __post_init__(self) -> None:
         n = len(self.bearer_ids)
         self.x_m = np.asarray(self.x_m, float)
-        self.prior_k_n_per_m = np.asarray(self.prior_k_n_per_m, float).reshape(n, 2)
+        k = np.asarray(self.prior_k_n_per_m, float)
+        if k.size != 2 * n or self.x_m.shape != (n,):
+            raise ValueError(f"StiffnessTracker: prior_k_n_per_m {k.shape} and x_m {self.x_m.shape} do not fit "
+                             f"{n} bearers (expected ({n}, 2) and ({n},))")
+        self.prior_k_n_per_m = k.reshape(n, 2)
+        bad = ~(np.isfinite(self.prior_k_n_per_m) & (self.prior_k_n_per_m > 0))
+        if bad.any():
+            b, s = (int(v) for v in np.argwhere(bad)[0])
+            raise ValueError(f"StiffnessTracker: prior_k_n_per_m at {self.bearer_ids[b]} {('cess', '6ft')[s]} is "
+                             f"{self.prior_k_n_per_m[b, s]:g} N/m; expected a finite stiffness > 0 "
+                             f"({int(bad.sum())} bearer end(s) in all)")
         self._ekf = ExtendedKalmanFilter(dim_x=2 * n, dim_z=1)
         self._ekf.x = np.log(self.prior_k_n_per_m).ravel()
         self._corr = self._correlation(self.settings.correlation_length_m)
@@ -204,11 +214,41 @@ class StiffnessTracker:
 
     @classmethod
     def from_dict(cls, d: dict) -> StiffnessTracker:
-        t = cls(tuple(d["bearer_ids"]), np.asarray(d["x_m"]), np.asarray(d["prior_k_n_per_m"]),
-                TrackerSettings(**d["settings"]), np.asarray(d["observed"], bool), list(d["passages"]),
-                float(d["last_error_pct"]))
-        t._ekf.x = np.asarray(d["x"], float)
-        t._ekf.P = np.asarray(d["P"], float)
-        t._reference = np.asarray(d["reference"], float)
-        t._reference_var = np.asarray(d["reference_var"], float)
+        """Restore a state saved by to_dict (e.g. read back from a JSON file).
+
+        Raises:
+            ValueError: a key missing or unknown, or a value of the wrong shape, not finite
+                or not positive where a stiffness or variance must be; the message names it.
+        """
+        unknown = set(d.get("settings", {})) - set(TrackerSettings.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"StiffnessTracker state: settings: unknown key(s) {sorted(unknown)}; expected "
+                             f"{sorted(TrackerSettings.__dataclass_fields__)}")
+        try:
+            t = cls(tuple(d["bearer_ids"]), np.asarray(d["x_m"], float), np.asarray(d["prior_k_n_per_m"], float),
+                    TrackerSettings(**d["settings"]), np.asarray(d["observed"], bool), list(d["passages"]),
+                    float(d["last_error_pct"]))
+            n2 = 2 * len(t.bearer_ids)
+            arrays = {"x": ((n2,), d["x"]), "P": ((n2, n2), d["P"]), "reference": ((n2,), d["reference"]),
+                      "reference_var": ((n2,), d["reference_var"])}
+        except KeyError as exc:
+            raise ValueError(f"StiffnessTracker state: missing key {exc}") from None
+        except TypeError as exc:  # TrackerSettings(**...) with an unknown key, a non-sequence
+            raise ValueError(f"StiffnessTracker state: {exc}") from None
+        checked = {}
+        for key, (shape, raw) in arrays.items():
+            try:
+                a = np.asarray(raw, float)
+            except (TypeError, ValueError):
+                raise ValueError(f"StiffnessTracker state: {key}: expected numbers") from None
+            if a.shape != shape:
+                raise ValueError(f"StiffnessTracker state: {key}: expected shape {shape}, got {a.shape}")
+            if not np.all(np.isfinite(a)):
+                at = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+                raise ValueError(f"StiffnessTracker state: {key}{list(at)}: expected a finite number, got {a[at]}")
+            checked[key] = a
+        if np.any(np.diag(checked["P"]) <= 0) or np.any(checked["reference_var"] <= 0):
+            raise ValueError("StiffnessTracker state: P / reference_var: variances must be > 0")
+        t._ekf.x, t._ekf.P = checked["x"], checked["P"]
+        t._reference, t._reference_var = checked["reference"], checked["reference_var"]
         return t
