@@ -38,6 +38,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
+        # `ros2 run turnout_twin <name>_node` and the launch file look for executables here
+        (f"lib/{PACKAGE}", sorted(glob("scripts/ros/*_node"))),
         *tree("config"),
     ],
     install_requires=[

@@ -1,0 +1,160 @@
+"""Benchmark of the node graph (issue 7), run on demand: `make bench` or directly.
+
+1. Replay of the bundled demo campaign end to end through DDS: five node processes and
+   the replayer, flow-controlled (`replay_bag`, what `turnout-twin demo` runs). Printed:
+   wall time against the bag's time span (target >= 50x real time) and against the
+   recorded data; baseline measured in the same run: the same work by the functional core
+   in one process without ROS (ingest, calibration, tracking, final forecast), so the
+   ratio graph / core is what the graph costs (or saves: its stages run in parallel).
+2. Live latency: a driver process publishing SensorBlocks in real time (tests/peers/
+   live_driver.py) into ingest + stiffness nodes (the demo settings); per passage, the wall
+   time from the last sample of the passage window to the updated StiffnessEstimate
+   (target < 2 s), split into ingest (window end -> Passage) and stiffness (-> estimate).
+"""
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import turnout_twin.nodes  # noqa: F401  - DDS on loopback before rclpy
+
+ROOT = Path(__file__).resolve().parents[1]
+BAG = ROOT / "bags" / "demo_uk_site"
+DRIVER = ROOT / "tests" / "peers" / "live_driver.py"
+
+
+def core_baseline() -> float:
+    """The demo's work without ROS: what the graph does, sequentially, in one process."""
+    from turnout_twin.config import bundled_names, load_traffic, load_turnout, load_vehicle
+    from turnout_twin.forecast.loop import forecast
+    from turnout_twin.forecast.state import initial_state
+    from turnout_twin.stiffness.calibrate import CalibrationSettings, calibrate, calibration_track
+    from turnout_twin.stiffness.estimate import passages_from_bag, track_passages, tracker_from_calibration
+
+    t0 = time.perf_counter()
+    turnout = load_turnout("uk_56e1_1in13_usp")
+    vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
+    settings = CalibrationSettings(dynamic=True)
+    passages = passages_from_bag(BAG, turnout, vehicles).passages
+    cal = calibrate(turnout, passages[:4], vehicles, settings=settings)
+    tracker = tracker_from_calibration(cal, settings)
+    _, tm, channel_end = calibration_track(turnout, settings.approach_m)
+    track_passages(tracker, cal, passages, tm, channel_end)
+    b = [tm.bearer_ids.index(bid) for bid in turnout.bearer_ids]
+    state = initial_state(turnout, trackbed_stiffness_n_per_m=tracker.stiffness_n_per_m[b],
+                          trackbed_stiffness_std_n_per_m=tracker.stiffness_std_n_per_m[b], mgt=0.0044)
+    forecast(turnout, load_traffic("uk_mixed"), 5.0044, state=state, samples=5, progress=False)
+    return time.perf_counter() - t0
+
+
+def replay_bench() -> None:
+    from turnout_twin.bags import bag_summary, read_bag
+    from turnout_twin.nodes.app import replay_bag
+
+    recorded_s = 0.0
+    for m in read_bag(BAG, names={"geophone/raw"}):
+        d = m.decode()
+        recorded_s += d.samples_per_channel / d.sample_rate_hz
+    span = bag_summary(BAG)["duration_s"]
+    with tempfile.TemporaryDirectory() as out:
+        doc = replay_bag(str(BAG), out)
+    wall = doc["wall_time_s"]
+    print("\n== replay of the demo campaign through the 5-process graph (DDS, flow-controlled)")
+    print(f"bag span {span:.0f} s, recorded data {recorded_s:.0f} s, {sum(doc['sent'].values())} messages, "
+          f"{doc['passages']} passages")
+    print(f"graph: {wall:.1f} s wall (publish {doc['publish_time_s']:.1f} s, drain {doc['drain_time_s']:.1f} s) "
+          f"= {span / wall:.0f}x real time over the bag span (target >= 50x), {recorded_s / wall:.1f}x the "
+          f"recorded data; {doc['flow_control_waits']} flow-control waits")
+    t_core = core_baseline()
+    print(f"baseline, the functional core in one process without ROS: {t_core:.1f} s; ratio graph / core = "
+          f"{wall / t_core:.2f}")
+
+
+def latency_bench(passages: int = 5) -> None:
+    from rclpy.executors import SingleThreadedExecutor
+    import rclpy
+
+    from turnout_twin.bags.messages import stamp_ns
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.ingest.campaign import CampaignSettings, make_campaign
+    from turnout_twin.nodes.common import QOS_PASSAGES, QOS_PROGRESS, QOS_STATE
+    from turnout_twin.nodes.graph import GraphProcesses, GraphSpec
+    from turnout_twin.rosenv import child_environ
+    from turnout_twin_msgs.msg import Passage, Progress, StiffnessEstimate
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_graph_live import TRAFFIC  # the short test train: real time stays short
+
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        (d / "short.yaml").write_text(TRAFFIC)
+        make_campaign(load_turnout("uk_56e1_1in13_usp"), load_traffic(str(d / "short.yaml")), d / "bag",
+                      CampaignSettings(hours=2.0, seed=5, trains=passages, pre_trigger_s=4.0, post_trigger_s=4.0))
+        spec = GraphSpec(nodes=("ingest", "stiffness"), overrides={"calibration_passages": 1})
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx)
+        node = rclpy.create_node("bench_probe", namespace="/turnout", context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        arrivals: dict[str, dict] = {}
+        reporters: set[str] = set()
+        node.create_subscription(Passage, "passages", lambda m: arrivals.setdefault(m.passage_id, {}).update(
+            passage_wall=time.time_ns(), end=stamp_ns(m.end_time)), QOS_PASSAGES)
+        node.create_subscription(StiffnessEstimate, "stiffness", lambda m: arrivals.setdefault(
+            m.last_passage_id, {}).setdefault("estimate_wall", time.time_ns()), QOS_STATE)
+        node.create_subscription(Progress, "progress", lambda m: reporters.add(m.node), QOS_PROGRESS)
+
+        def spin(cond, timeout):
+            end = time.monotonic() + timeout
+            while not cond() and time.monotonic() < end:
+                ex.spin_once(timeout_sec=0.05)
+            return cond()
+
+        graph = GraphProcesses(spec, log_dir=d / "logs")
+        driver = subprocess.Popen([sys.executable, str(DRIVER), str(d / "bag")], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, text=True, env=child_environ())
+        rows = []
+        try:
+            graph.start()
+            assert spin(lambda: {spec.fqn(n) for n in spec.nodes} <= reporters, 60), "graph did not start"
+            driver.stdout.readline()
+            for i in range(passages):
+                driver.stdin.write("go\n")
+                driver.stdin.flush()
+                driver.stdout.readline()
+                n_done = lambda: sum("estimate_wall" in a and "end" in a for a in arrivals.values())  # noqa: E731
+                if not spin(lambda: n_done() >= i + 1, 180):
+                    print(f"passage {i + 1}: no estimate within 180 s")
+                    break
+        finally:
+            driver.stdin.close()
+            driver.wait(20)
+            graph.stop()
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+        for pid, a in sorted(arrivals.items(), key=lambda kv: kv[1].get("end", 0)):
+            if "end" in a and "estimate_wall" in a:
+                rows.append(((a["passage_wall"] - a["end"]) / 1e9, (a["estimate_wall"] - a["passage_wall"]) / 1e9,
+                             (a["estimate_wall"] - a["end"]) / 1e9))
+    print("\n== live latency: real-time driver -> ingest -> stiffness (demo settings, dynamic correction)")
+    print("passage 1 is the calibration; the tracked passages after it are what a live twin does every train")
+    for i, (ing, st, tot) in enumerate(rows):
+        tag = " (calibration)" if i == 0 else ""
+        print(f"passage {i + 1}{tag}: window end -> Passage {ing:.2f} s, Passage -> estimate {st:.2f} s, "
+              f"total {tot:.2f} s")
+    tracked = [r[2] for r in rows[1:]]
+    if tracked:
+        print(f"tracked passages: median {statistics.median(tracked):.2f} s, max {max(tracked):.2f} s (target < 2 s)")
+
+
+def main() -> None:
+    replay_bench()
+    latency_bench()
+
+
+if __name__ == "__main__":
+    main()
