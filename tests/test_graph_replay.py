@@ -123,3 +123,33 @@ def test_same_bag_composed_gives_identical_json(bag, replayed, tmp_path):
     assert doc["passages"] == 3
     for name in ("stiffness.json", "forecast.json", "crossing.json"):
         assert (tmp_path / name).read_text() == (out / name).read_text(), name
+
+
+def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
+    """The stiffness and forecast nodes are SIGKILLed while the third passage is fused and
+    restarted: they resume from their state files, no passage is lost or counted twice, and
+    the results equal those of the uninterrupted replay (issue 8)."""
+    from turnout_twin.nodes.app import replay_bag
+
+    out, _, _, _ = replayed
+    killed = {}
+
+    def chaos(graph, reports):
+        r = reports.get(("/turnout/stiffness", "passages"))
+        if killed or r is None or r.published < 1 or r.done >= 3:
+            return
+        killed["done_before_kill"] = r.done
+        for name in ("stiffness", "forecast"):
+            graph.procs[name].kill()
+            graph.procs[name].wait(10)
+        for name in ("stiffness", "forecast"):
+            graph.start_node(name)
+
+    doc = replay_bag(str(bag), tmp_path, overrides=FAST, hook=chaos)
+    assert killed == {"done_before_kill": 2}
+    assert doc["diagnostics"]["/turnout/stiffness"]["state_restored"] == "1"
+    est = _json(tmp_path / "stiffness.json")
+    assert est["passages_used"] == 3
+    for name in ("stiffness.json", "forecast.json", "crossing.json"):
+        assert (tmp_path / name).read_text() == (out / name).read_text(), name
+    assert doc["exit_codes"] == {"ingest": 0, "profile": 0, "stiffness": 0, "forecast": 0, "rerun": 0}

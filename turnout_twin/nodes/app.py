@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
+import shutil
 import sys
-import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,7 @@ from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
 from turnout_twin.nodes.convert import crossing_json, forecast_json, stiffness_json
 from turnout_twin.nodes.graph import GraphError, GraphProcesses, GraphSpec, run_composed, run_processes
 from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, replay
+from turnout_twin.persist import atomic_write_json
 
 DEMO_BAG = "bags/demo_uk_site"
 OUTPUT_FILES = ("twin.rrd", "forecast.json", "stiffness.json", "crossing.json", "replay.json", "report.html")
@@ -75,13 +76,7 @@ def confined(out_dir: Path, name: str) -> Path:
 
 def write_json(path: Path, doc: Any) -> None:
     """Atomic: a reader never sees half a file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        json.dump(doc, f, indent=1, allow_nan=False)
-        f.write("\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    atomic_write_json(path, doc, indent=1)
 
 
 def turnout_of_bag(bag: str) -> str:
@@ -93,8 +88,15 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
                rate: float | None = None, composed: bool = False, view: bool = False,
                overrides: dict[str, object] | None = None, title: str | None = None,
                nodes: tuple[str, ...] | None = None, drain_timeout_s: float = 900.0,
-               report: bool = True) -> dict[str, Any]:
-    """Replay `bag` through the node graph into `out_dir`; returns the replay.json document."""
+               report: bool = True, hook: Callable[[GraphProcesses | None, dict], None] | None = None,
+               ) -> dict[str, Any]:
+    """Replay `bag` through the node graph into `out_dir`; returns the replay.json document.
+
+    The stiffness and forecast nodes keep their state in `out_dir/state` (emptied first:
+    a replay starts from the config), so a node that dies mid-replay and is restarted
+    resumes. `hook(graph, reports)` is called every 50 ms while the replay runs, with the
+    newest Progress reports (fault injection in tests: kill and restart nodes).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if not Path(bag).exists():
@@ -104,8 +106,11 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
     rrd = confined(out, "twin.rrd")
     if rrd.exists():
         rrd.unlink()
+    state_dir = confined(out, "state")
+    if state_dir.is_dir():
+        shutil.rmtree(state_dir)
     ov: dict[str, object] = {"use_sim_time": True, "sensor_qos": "replay", "turnout": turnout,
-                             "rrd_path": str(rrd), "serve": bool(view),
+                             "rrd_path": str(rrd), "serve": bool(view), "state_dir": str(state_dir),
                              # replay: the final forecast must use the final state, whatever the timing
                              "rerun_change": 0.0, "run_on_start": False,
                              "wait_for_stiffness": True}
@@ -130,6 +135,8 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
     try:
         node = ReplayNode(namespace=spec.namespace, context=context)
         collector = Collector(namespace=spec.namespace, context=context)
+        if hook is not None:
+            node.create_timer(0.05, lambda: hook(graph, node.reports))
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         executor.add_node(collector)

@@ -4,11 +4,16 @@ Adapter over turnout_twin.forecast: the damage forecast is re-run in a worker th
 when the stiffness estimate has changed by more than `rerun_change` (relative, any
 observed bearer end) since the last run, when the crossing geometry arrives, or every
 `period_s`; callbacks only record the newest state. Published reliable + transient local.
+
+With `state_dir` set, the newest inputs (stiffness, its source and traffic, the crossing
+change) are saved atomically on every change (turnout_twin.persist); a restarted node
+starts from them instead of the config, so its first forecast already reflects the twin.
 """
 from __future__ import annotations
 
 import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -20,6 +25,7 @@ from turnout_twin.forecast.loop import forecast
 from turnout_twin.forecast.state import initial_state
 from turnout_twin.interfaces import CROSSING_GEOMETRY, FORECAST, STIFFNESS
 from turnout_twin.nodes.common import QOS_STATE, TwinNode, run_node
+from turnout_twin.persist import STATE_VERSION, StateError, atomic_write_json, move_aside, read_state
 
 
 class ForecastNode(TwinNode):
@@ -40,6 +46,8 @@ class ForecastNode(TwinNode):
                                              "forecast would only compete with the calibration)")
         run_on_start = self.param("run_on_start", True, "forecast from the config stiffness at start, before any "
                                                         "estimate arrives (a replay turns this off)")
+        state_dir = self.param("state_dir", "", "directory of the node's state file (empty: no persistence)")
+        self.state_path = Path(state_dir) / f"forecast_{self.turnout.name}.json" if state_dir else None
         self.pub = self.create_publisher(Forecast, FORECAST, QOS_STATE)
         for topic in (STIFFNESS, CROSSING_GEOMETRY):
             self.flow_input(topic, FORECAST)
@@ -55,6 +63,7 @@ class ForecastNode(TwinNode):
         self.source = "config"
         self.mgt = 0.0
         self.crossing_change_m = 0.0
+        self._restore()
         self._worker = threading.Thread(target=self._work, name="forecast-worker", daemon=True)
         self._worker.start()
         if run_on_start:
@@ -84,6 +93,7 @@ class ForecastNode(TwinNode):
         with self._lock:
             self.k, self.k_std, self.source, self.mgt = k, sd, msg.last_passage_id or "estimate", float(msg.traffic_mgt)
             changed = self.k_last_run is None or np.max(np.abs(k / self.k_last_run - 1)) > self.rerun_change
+            self._save()
         if changed:
             self.request()
 
@@ -92,6 +102,7 @@ class ForecastNode(TwinNode):
         self.count("crossing_received")
         with self._lock:
             self.crossing_change_m = max(0.0, -float(msg.max_vertical_change_m))
+            self._save()
         self.request()
         self.flow_done(CROSSING_GEOMETRY, stamp_ns(msg.header.stamp))
 
@@ -133,6 +144,38 @@ class ForecastNode(TwinNode):
                                f"{res.steps} steps, {res.samples} samples, {res.wall_time_s:.1f} s")
         self.set_status(DiagnosticStatus.OK, f"forecast to {mgt + self.horizon:.2f} MGT in {res.steps} steps, "
                                              f"{res.wall_time_s:.1f} s (stiffness from {source})")
+
+    def _save(self) -> None:
+        """Under self._lock."""
+        if self.state_path is None:
+            return
+        atomic_write_json(self.state_path, {
+            "kind": "forecast", "version": STATE_VERSION, "turnout": self.turnout.name,
+            "stiffness_n_per_m": self.k.tolist(), "stiffness_std_n_per_m": None if self.k_std is None
+            else self.k_std.tolist(), "source": self.source, "traffic_mgt": self.mgt,
+            "crossing_change_m": self.crossing_change_m})
+
+    def _restore(self) -> None:
+        if self.state_path is None:
+            return
+        try:
+            doc = read_state(self.state_path, "forecast")
+            if doc is None:
+                return
+            if doc.get("turnout") != self.turnout.name:
+                raise StateError(f"{self.state_path}: saved for turnout {doc.get('turnout')!r}")
+            k = np.asarray(doc["stiffness_n_per_m"], float)
+            if k.shape != self.k.shape or not np.all(np.isfinite(k) & (k > 0)):
+                raise StateError(f"{self.state_path}: stiffness_n_per_m: expected {self.k.shape} positive values")
+            sd = None if doc["stiffness_std_n_per_m"] is None else np.asarray(doc["stiffness_std_n_per_m"], float)
+            if sd is not None and sd.shape != k.shape:
+                raise StateError(f"{self.state_path}: stiffness_std_n_per_m: expected shape {k.shape}")
+            self.k, self.k_std, self.source = k, sd, str(doc["source"])
+            self.mgt, self.crossing_change_m = float(doc["traffic_mgt"]), float(doc["crossing_change_m"])
+            self.count("state_restored")
+        except (StateError, KeyError, TypeError, ValueError) as exc:
+            moved = move_aside(self.state_path)
+            self.report_bad_input("state_file", f"{exc}; moved to {moved}, starting afresh")
 
     def destroy_node(self) -> None:
         self._stop = True

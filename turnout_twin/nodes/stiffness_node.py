@@ -4,6 +4,12 @@ Adapter over turnout_twin.stiffness: the first `calibration_passages` passages a
 calibrated (batch), then every passage, those first ones included, is fused by the Kalman
 tracker and the state is published (reliable, transient local). The work runs in one
 worker thread so the subscription callback only queues; passages are idempotent by id.
+
+With `state_dir` set, the state is saved atomically after every passage handled
+(turnout_twin.persist): the calibration passages, the filter, the ids handled. A node
+restarted after a crash (even `kill -9`) recalibrates on the same passages (deterministic),
+restores the filter, republishes the estimate and skips the passages it already fused
+when `passages` (transient local) delivers them again, so nothing is lost or counted twice.
 """
 from __future__ import annotations
 
@@ -11,6 +17,7 @@ import queue
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -24,7 +31,9 @@ from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE, TwinNode, run_nod
 from turnout_twin.nodes.convert import passage_arrays, to_time
 from turnout_twin.stiffness.calibrate import CalibrationSettings, calibrate, calibration_track
 from turnout_twin.stiffness.estimate import track_passages, tracker_from_calibration
+from turnout_twin.persist import STATE_VERSION, StateError, atomic_write_json, move_aside, read_state
 from turnout_twin.stiffness.measurements import PassageData
+from turnout_twin.stiffness.tracker import StiffnessTracker
 
 
 def passage_data(msg: PassageMsg) -> PassageData:
@@ -44,18 +53,22 @@ class StiffnessNode(TwinNode):
                                 min_value=1, max_value=1000)
         dynamic = self.param("dynamic_correction", True, "correct the quasi-static model by VTI passages at the "
                                                          "measured speed (slower, unbiased near the crossing)")
+        state_dir = self.param("state_dir", "", "directory of the node's state file (empty: no persistence)")
         self.turnout = load_turnout(turnout)
+        self.state_path = Path(state_dir) / f"stiffness_{self.turnout.name}.json" if state_dir else None
         self.vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
         self.settings = CalibrationSettings(dynamic=dynamic)
         _, self.tm, self.channel_end = calibration_track(self.turnout, self.settings.approach_m)
         self.cal = self.tracker = None
+        self.cal_passages: list[PassageData] = []
+        self.handled: list[str] = []
         self.pending: list[PassageData] = []
         self.traffic_mgt = 0.0
         self.pub = self.create_publisher(StiffnessMsg, STIFFNESS, QOS_STATE)
         self.flow_input(PASSAGES, STIFFNESS)
         self.create_subscription(PassageMsg, PASSAGES, self.on_passage, QOS_PASSAGES)
         self._queue: queue.Queue = queue.Queue()
-        self._seen: set[str] = set()
+        self._seen: set[str] = set()  # ids handled (worker thread only)
         self._worker = threading.Thread(target=self._work, name="stiffness-worker", daemon=True)
         self._worker.start()
         self.set_status(DiagnosticStatus.OK, f"waiting for {self.n_cal} passages to calibrate")
@@ -63,30 +76,33 @@ class StiffnessNode(TwinNode):
     def on_passage(self, msg: PassageMsg) -> None:
         self.count("passages_received")
         self.flow_received(PASSAGES)
-        if msg.passage_id in self._seen:
-            self.count("passages_duplicate")
-            self.flow_done(PASSAGES, stamp_ns(msg.header.stamp))
-            return
         try:
             p = passage_data(msg)
         except ValueError as exc:
             self.report_bad_input("passage", exc)
             self.flow_done(PASSAGES, stamp_ns(msg.header.stamp))
             return
-        self._seen.add(msg.passage_id)
-        self.traffic_mgt += float(np.nansum(p.axle_loads_n)) / 9.81 / 1e9
         self._queue.put(p)
 
     def _work(self) -> None:
+        self._restore()
         while True:
             p = self._queue.get()
             if p is None:
                 return
+            if p.passage_id in self._seen:  # idempotent: a redelivery, or a passage fused before a restart
+                self.count("passages_duplicate")
+                self.flow_done(PASSAGES, p.time_ns)
+                continue
+            self._seen.add(p.passage_id)
+            self.traffic_mgt += float(np.nansum(p.axle_loads_n)) / 9.81 / 1e9
             try:
                 self._process(p)
             except Exception as exc:  # noqa: BLE001 - a bad passage must not kill the worker
                 self.report_bad_input("passage_processing", exc)
             finally:
+                self.handled.append(p.passage_id)
+                self._save()
                 self.flow_done(PASSAGES, p.time_ns)
 
     def _process(self, p: PassageData) -> None:
@@ -96,6 +112,7 @@ class StiffnessNode(TwinNode):
                 return
             t0 = time.monotonic()
             self.cal = calibrate(self.turnout, self.pending, self.vehicles, settings=self.settings)
+            self.cal_passages = list(self.pending)
             self.get_logger().info(f"calibrated on {len(self.pending)} passages in {time.monotonic() - t0:.1f} s: "
                                    f"model error {self.cal.mean_abs_error_pct:.2f} %")
             self.tracker = tracker_from_calibration(self.cal, self.settings)
@@ -106,21 +123,26 @@ class StiffnessNode(TwinNode):
         track_passages(self.tracker, self.cal, batch, self.tm, self.channel_end)
         self.get_logger().info(f"fused {len(batch)} passage(s), newest {batch[-1].passage_id}, in "
                                f"{time.monotonic() - t0:.2f} s")
-        self.pub.publish(self.estimate_msg(batch[-1]))
+        self.last = (batch[-1].passage_id, batch[-1].time_ns)
+        self._save()
+        self._publish()
+
+    def _publish(self) -> None:
+        self.pub.publish(self.estimate_msg(*self.last))
         self.count("estimates_published")
-        self.flow_published(STIFFNESS, batch[-1].time_ns)
+        self.flow_published(STIFFNESS, self.last[1])
         flagged = int(self.tracker.change_flags().sum())
         self.set_status(DiagnosticStatus.WARN if flagged else DiagnosticStatus.OK,
                         f"{len(self.tracker.passages)} passages fused, model error {self.tracker.last_error_pct:.2f} %, "
                         f"{flagged} ends changed")
 
-    def estimate_msg(self, last: PassageData) -> StiffnessMsg:
+    def estimate_msg(self, passage_id: str, time_ns: int) -> StiffnessMsg:
         tr, cal = self.tracker, self.cal
         msg = StiffnessMsg()
-        msg.header.stamp = to_time(last.time_ns)
+        msg.header.stamp = to_time(time_ns)
         msg.header.frame_id = msg.turnout_id = self.turnout.name
         msg.passages_used = len(tr.passages)
-        msg.last_passage_id = last.passage_id
+        msg.last_passage_id = passage_id
         msg.traffic_mgt = float(self.traffic_mgt)
         voids = tr.void_flags() | cal.void_candidates
         changes = tr.change_flags()
@@ -140,6 +162,53 @@ class StiffnessNode(TwinNode):
                 msg.change_flagged.append(bool(changes[b, s]))
         msg.mean_abs_displacement_error_pct = float(tr.last_error_pct)
         return msg
+
+    # persistence ------------------------------------------------------------------------------
+    def _state(self) -> dict:
+        return {"kind": "stiffness", "version": STATE_VERSION, "turnout": self.turnout.name,
+                "calibration_passages": self.n_cal, "dynamic_correction": self.settings.dynamic,
+                "calibrated_on": [p.to_dict() for p in self.cal_passages],
+                "pending": [p.to_dict() for p in self.pending],
+                "tracker": None if self.tracker is None else self.tracker.to_dict(),
+                "handled": list(self.handled), "traffic_mgt": self.traffic_mgt,
+                "last": None if self.tracker is None else list(self.last)}
+
+    def _save(self) -> None:
+        if self.state_path is not None:
+            atomic_write_json(self.state_path, self._state())
+
+    def _restore(self) -> None:
+        if self.state_path is None:
+            return
+        try:
+            doc = read_state(self.state_path, "stiffness")
+            if doc is None:
+                return
+            for key, mine in (("turnout", self.turnout.name), ("calibration_passages", self.n_cal),
+                              ("dynamic_correction", self.settings.dynamic)):
+                if doc.get(key) != mine:
+                    raise StateError(f"{self.state_path}: saved with {key}={doc.get(key)!r}, this node has {mine!r}")
+            cal_passages = [PassageData.from_dict(d) for d in doc["calibrated_on"]]
+            pending = [PassageData.from_dict(d) for d in doc["pending"]]
+            tracker = None if doc["tracker"] is None else StiffnessTracker.from_dict(doc["tracker"])
+            handled, traffic, last = list(doc["handled"]), float(doc["traffic_mgt"]), doc["last"]
+        except (StateError, ValueError, KeyError, TypeError) as exc:
+            moved = move_aside(self.state_path)
+            self.report_bad_input("state_file", f"{exc}; moved to {moved}, starting afresh")
+            return
+        t0 = time.monotonic()
+        if tracker is not None:
+            self.cal = calibrate(self.turnout, cal_passages, self.vehicles, settings=self.settings)
+        self.cal_passages, self.pending, self.tracker = cal_passages, pending, tracker
+        self.handled, self.traffic_mgt = handled, traffic
+        self._seen = set(handled)
+        self.get_logger().info(f"restored {self.state_path}: {len(handled)} passages handled, "
+                               f"{len(tracker.passages) if tracker else 0} fused, recalibrated in "
+                               f"{time.monotonic() - t0:.1f} s")
+        self.count("state_restored")
+        if tracker is not None:
+            self.last = (str(last[0]), int(last[1]))
+            self._publish()
 
     def destroy_node(self) -> None:
         self._queue.put(None)

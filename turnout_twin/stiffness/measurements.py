@@ -52,6 +52,35 @@ class PassageData:
     displacement_m: np.ndarray
     displacement_std_m: np.ndarray
 
+    def to_dict(self) -> dict:
+        """JSON-able, exact (floats round-trip through repr): for state files."""
+        return {"passage_id": self.passage_id, "time_ns": int(self.time_ns), "speed_m_per_s": float(self.speed_m_per_s),
+                "direction": self.direction, "axle_offsets_m": np.asarray(self.axle_offsets_m, float).tolist(),
+                "axle_loads_n": np.asarray(self.axle_loads_n, float).tolist(),
+                "axle_clean": np.asarray(self.axle_clean, bool).tolist(), "vehicle_types": list(self.vehicle_types),
+                "vehicle_first_axle": np.asarray(self.vehicle_first_axle, int).tolist(),
+                "channel_ids": list(self.channel_ids), "channel_status": list(self.channel_status),
+                "displacement_m": np.asarray(self.displacement_m, float).tolist(),
+                "displacement_std_m": np.asarray(self.displacement_std_m, float).tolist()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> PassageData:
+        """Inverse of to_dict. Raises ValueError naming a missing key or inconsistent arrays."""
+        try:
+            p = cls(str(d["passage_id"]), int(d["time_ns"]), float(d["speed_m_per_s"]), str(d["direction"]),
+                    np.asarray(d["axle_offsets_m"], float), np.asarray(d["axle_loads_n"], float),
+                    np.asarray(d["axle_clean"], bool), tuple(d["vehicle_types"]),
+                    np.asarray(d["vehicle_first_axle"], int), tuple(d["channel_ids"]), tuple(d["channel_status"]),
+                    np.asarray(d["displacement_m"], float), np.asarray(d["displacement_std_m"], float))
+        except KeyError as exc:
+            raise ValueError(f"passage state: missing key {exc}") from None
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"passage state {d.get('passage_id')!r}: {exc}") from None
+        shape = (len(p.channel_ids), p.axle_offsets_m.size)
+        if p.displacement_m.shape != shape or p.displacement_std_m.shape != shape:
+            raise ValueError(f"passage state {p.passage_id!r}: displacement arrays are not {shape}")
+        return p
+
     @classmethod
     def from_passage(cls, p) -> PassageData:
         """From an ingest.passage.Passage."""

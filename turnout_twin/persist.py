@@ -1,0 +1,75 @@
+"""State files that survive a crash: written atomically, read back with a clear error.
+
+A node's state is one JSON document. It is written to a temporary file in the same
+directory, flushed and fsync'ed, renamed over the old file and the directory fsync'ed:
+after a `kill -9` or a power cut the file is the old state or the new one, never half
+of either. A state file that cannot be read is moved aside (kept, not deleted) and
+reported; the node then starts from scratch rather than not at all.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+#: bumped when a state document changes incompatibly; older files are moved aside
+STATE_VERSION = 1
+
+
+class StateError(ValueError):
+    """A state file exists but cannot be used; the message names the file and the problem."""
+
+
+def atomic_write_json(path: str | Path, doc: Any, *, indent: int | None = None) -> Path:
+    """Write `doc` as JSON to `path` atomically (write, fsync, rename, fsync the directory)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(doc, f, indent=indent, allow_nan=False)
+            f.write("\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dfd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dfd)
+    finally:
+        os.close(dfd)
+    return path
+
+
+def read_state(path: str | Path, kind: str) -> dict | None:
+    """The state document of `kind` at `path`; None if there is none.
+
+    Raises:
+        StateError: not JSON, not an object, another kind or version (names file and problem).
+    """
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise StateError(f"{path}: not a readable state file: {exc}") from None
+    if not isinstance(doc, dict):
+        raise StateError(f"{path}: expected a JSON object, got {type(doc).__name__}")
+    if doc.get("kind") != kind or doc.get("version") != STATE_VERSION:
+        raise StateError(f"{path}: a {doc.get('kind')!r} state of version {doc.get('version')!r}, "
+                         f"expected {kind!r} version {STATE_VERSION}")
+    return doc
+
+
+def move_aside(path: str | Path) -> Path:
+    """Rename a bad state file to `<name>.bad-<unix time>` (kept for inspection); returns the new path."""
+    path = Path(path)
+    dest = path.with_name(f"{path.name}.bad-{int(time.time())}")
+    os.replace(path, dest)
+    return dest
