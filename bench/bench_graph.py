@@ -74,7 +74,7 @@ def replay_bench() -> None:
           f"{wall / t_core:.2f}")
 
 
-def latency_bench(passages: int = 5) -> None:
+def latency_bench(passages: int = 5, iterations: int = 3) -> None:
     from rclpy.executors import SingleThreadedExecutor
     import rclpy
 
@@ -94,7 +94,8 @@ def latency_bench(passages: int = 5) -> None:
         (d / "short.yaml").write_text(TRAFFIC)
         make_campaign(load_turnout("uk_56e1_1in13_usp"), load_traffic(str(d / "short.yaml")), d / "bag",
                       CampaignSettings(hours=2.0, seed=5, trains=passages, pre_trigger_s=4.0, post_trigger_s=4.0))
-        spec = GraphSpec(nodes=("ingest", "stiffness"), overrides={"calibration_passages": 1})
+        spec = GraphSpec(nodes=("ingest", "stiffness"),
+                         overrides={"calibration_passages": 1, "tracker_iterations": iterations})
         ctx = rclpy.Context()
         rclpy.init(context=ctx)
         node = rclpy.create_node("bench_probe", namespace="/turnout", context=ctx)
@@ -140,7 +141,8 @@ def latency_bench(passages: int = 5) -> None:
             if "end" in a and "estimate_wall" in a:
                 rows.append(((a["passage_wall"] - a["end"]) / 1e9, (a["estimate_wall"] - a["passage_wall"]) / 1e9,
                              (a["estimate_wall"] - a["end"]) / 1e9))
-    print("\n== live latency: real-time driver -> ingest -> stiffness (demo settings, dynamic correction)")
+    print(f"\n== live latency: real-time driver -> ingest -> stiffness (demo settings, dynamic correction, "
+          f"{iterations} linearisation(s) per Kalman update)")
     print("passage 1 is the calibration; the tracked passages after it are what a live twin does every train")
     for i, (ing, st, tot) in enumerate(rows):
         tag = " (calibration)" if i == 0 else ""
@@ -153,7 +155,8 @@ def latency_bench(passages: int = 5) -> None:
 
 def main() -> None:
     replay_bench()
-    latency_bench()
+    latency_bench(iterations=3)
+    latency_bench(iterations=1)
 
 
 if __name__ == "__main__":

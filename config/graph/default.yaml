@@ -23,6 +23,8 @@
     turnout: uk_56e1_1in13_usp
     calibration_passages: 4           # passages collected before the first (batch) calibration, -
     dynamic_correction: true          # VTI correction of the quasi-static model at the measured speed
+    tracker_iterations: 3             # linearisations per Kalman update (1: plain EKF, half the latency), -
+    state_dir: ""                     # state file directory (crash recovery); empty: none (replay: OUT/state)
 
 /**/forecast:
   ros__parameters:
@@ -32,6 +34,9 @@
     samples: 5                        # Monte-Carlo samples behind the bands (1: no bands), -
     rerun_change: 0.05                # re-run when a bearer end's stiffness moved more than this fraction, -
     period_s: 3600.0                  # re-run at least this often (node clock: sim time in a replay), s
+    run_on_start: true                # forecast from the config stiffness at start (replay: false)
+    wait_for_stiffness: false         # no forecast before the first StiffnessEstimate (replay: true)
+    state_dir: ""                     # state file directory (crash recovery); empty: none (replay: OUT/state)
 
 /**/rerun:
   ros__parameters:

@@ -53,6 +53,9 @@ class StiffnessNode(TwinNode):
                                 min_value=1, max_value=1000)
         dynamic = self.param("dynamic_correction", True, "correct the quasi-static model by VTI passages at the "
                                                          "measured speed (slower, unbiased near the crossing)")
+        self.iterations = self.param("tracker_iterations", 3, "linearisations per Kalman update (1: plain EKF, "
+                                     "about half the latency; 3: iterated EKF, more accurate on early passages)",
+                                     min_value=1, max_value=10)
         state_dir = self.param("state_dir", "", "directory of the node's state file (empty: no persistence)")
         self.turnout = load_turnout(turnout)
         self.state_path = Path(state_dir) / f"stiffness_{self.turnout.name}.json" if state_dir else None
@@ -94,14 +97,15 @@ class StiffnessNode(TwinNode):
                 self.count("passages_duplicate")
                 self.flow_done(PASSAGES, p.time_ns)
                 continue
+            # counted as handled before the work: every state saved from here on includes its effect
             self._seen.add(p.passage_id)
+            self.handled.append(p.passage_id)
             self.traffic_mgt += float(np.nansum(p.axle_loads_n)) / 9.81 / 1e9
             try:
                 self._process(p)
             except Exception as exc:  # noqa: BLE001 - a bad passage must not kill the worker
                 self.report_bad_input("passage_processing", exc)
             finally:
-                self.handled.append(p.passage_id)
                 self._save()
                 self.flow_done(PASSAGES, p.time_ns)
 
@@ -120,7 +124,7 @@ class StiffnessNode(TwinNode):
         else:
             batch = [p]
         t0 = time.monotonic()
-        track_passages(self.tracker, self.cal, batch, self.tm, self.channel_end)
+        track_passages(self.tracker, self.cal, batch, self.tm, self.channel_end, iterations=self.iterations)
         self.get_logger().info(f"fused {len(batch)} passage(s), newest {batch[-1].passage_id}, in "
                                f"{time.monotonic() - t0:.2f} s")
         self.last = (batch[-1].passage_id, batch[-1].time_ns)
