@@ -154,9 +154,16 @@ def latency_bench(passages: int = 5, iterations: int = 3) -> None:
 
 
 def main() -> None:
-    replay_bench()
-    latency_bench(iterations=3)
-    latency_bench(iterations=1)
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--only", choices=("replay", "latency"), help="run one part")
+    a = ap.parse_args()
+    if a.only in (None, "replay"):
+        replay_bench()
+    if a.only in (None, "latency"):
+        latency_bench(iterations=3)
+        latency_bench(iterations=1)
 
 
 if __name__ == "__main__":

@@ -113,6 +113,20 @@ class GraphProcesses:
     def log_of(self, name: str) -> str:
         return str(self.log_dir / f"{name}.log") if self.log_dir else "stderr"
 
+    def resources(self) -> dict[str, tuple[float, int, int]]:
+        """Per running node: resident memory (MB), open file descriptors, threads (soak checks)."""
+        import psutil
+
+        out = {}
+        for name, p in self.procs.items():
+            try:
+                ps = psutil.Process(p.pid)
+                with ps.oneshot():
+                    out[name] = (ps.memory_info().rss / 1e6, ps.num_fds(), ps.num_threads())
+            except psutil.Error:  # exited between poll and sample
+                continue
+        return out
+
     def check(self) -> None:
         """Raise GraphError if a node has exited."""
         for name, p in self.procs.items():
