@@ -137,7 +137,7 @@ def latency_bench(passages: int = 5, iterations: int = 3) -> None:
             graph.stop()
             node.destroy_node()
             rclpy.try_shutdown(context=ctx)
-        for pid, a in sorted(arrivals.items(), key=lambda kv: kv[1].get("end", 0)):
+        for _pid, a in sorted(arrivals.items(), key=lambda kv: kv[1].get("end", 0)):
             if "end" in a and "estimate_wall" in a:
                 rows.append(((a["passage_wall"] - a["end"]) / 1e9, (a["estimate_wall"] - a["passage_wall"]) / 1e9,
                              (a["estimate_wall"] - a["end"]) / 1e9))

@@ -80,7 +80,7 @@ class ForecastNode(TwinNode):
         self.count("stiffness_received")
         k, sd = self.k.copy(), np.zeros_like(self.k)
         known = 0
-        for bid, side, kk, ss, obs in zip(msg.bearer_ids, msg.sides, msg.trackbed_stiffness_n_per_m,
+        for bid, side, kk, ss, _observed in zip(msg.bearer_ids, msg.sides, msg.trackbed_stiffness_n_per_m,
                                           msg.trackbed_stiffness_std_n_per_m, msg.observed):
             if bid not in self.turnout.bearer_ids or side not in SIDES or not np.isfinite(kk) or kk <= 0:
                 continue

@@ -62,7 +62,7 @@ def _msg_type(msgtype: str):
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
-class Progress_:
+class ProgressLine:
     """Progress line on stderr at most every `period_s`, with rate and ETA."""
 
     def __init__(self, total: int, period_s: float = 2.0, stream=sys.stderr) -> None:
@@ -142,12 +142,21 @@ def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, 
     if not _spin_until(executor, lambda: not missing_nodes(node.reports, expected), startup_timeout_s):
         raise ReplayError(f"graph not ready after {startup_timeout_s:.0f} s: "
                           f"no progress report from {', '.join(missing_nodes(node.reports, expected))}")
+    # every consumer's reader matched to our writers before the first message: nothing then
+    # depends on DDS delivering history to a late-joining reader
+    def matched() -> bool:
+        return all(node.pubs[t].get_subscription_count() >= len({r.node for r in node.reports.values()
+                                                                  if r.input_topic == t}) for t in RAW_TOPICS)
+
+    if not _spin_until(executor, matched, startup_timeout_s):
+        raise ReplayError(f"consumers did not match within {startup_timeout_s:.0f} s: "
+                          + ", ".join(f"{t}: {node.pubs[t].get_subscription_count()} matched" for t in RAW_TOPICS))
     from turnout_twin.bags import bag_summary
     info = bag_summary(bag)
     total = sum(v["count"] for v in info["topics"].values())
     summary.bag_span_s = float(info["duration_s"])
     pacer = Pacer(rate)
-    show = Progress_(total) if progress else (lambda *a, **k: None)
+    show = ProgressLine(total) if progress else (lambda *a, **k: None)
     sent = {name: 0 for name in RAW_TOPICS}
     count = 0
 
