@@ -151,9 +151,10 @@ def test_composed_graph_in_one_process_gives_the_same_crossing_state(bag, replay
 
 
 def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
-    """The stiffness and forecast nodes are SIGKILLed once the calibration is published, before
-    the third passage is fused, and restarted: they resume from their state files, no passage is lost or counted twice, and
-    the results equal those of the uninterrupted replay (issue 8)."""
+    """The stiffness, forecast and profile nodes are SIGKILLed once the calibration is published,
+    before the third passage is fused, and restarted. The stiffness and forecast nodes resume from
+    their state files, the profile node from the scans (transient local) delivered again; no passage
+    is lost or counted twice, and the results equal those of the uninterrupted replay (issue 8)."""
     from turnout_twin.nodes.app import replay_bag
 
     out, _, _, _ = replayed
@@ -164,10 +165,10 @@ def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
         if killed or r is None or r.published < 1 or r.done >= 3:
             return
         killed["done_before_kill"] = r.done
-        for name in ("stiffness", "forecast"):
+        for name in ("stiffness", "forecast", "profile"):
             graph.procs[name].kill()
             graph.procs[name].wait(10)
-        for name in ("stiffness", "forecast"):
+        for name in ("stiffness", "forecast", "profile"):
             graph.start_node(name)
 
     doc = replay_bag(str(bag), tmp_path, overrides=FAST, hook=chaos)

@@ -23,6 +23,17 @@ from turnout_twin.nodes.convert import passage_arrays, profile_section
 from turnout_twin.viz.recording import TwinRecording
 
 
+def keep_previous(path: Path) -> Path | None:
+    """Move an existing recording to `<stem>-<n><suffix>` (the first free n); returns where it went."""
+    if not path.exists():
+        return None
+    n = 1
+    while (dest := path.with_name(f"{path.stem}-{n}{path.suffix}")).exists():
+        n += 1
+    path.rename(dest)
+    return dest
+
+
 class RerunNode(TwinNode):
     def __init__(self, **kwargs) -> None:
         super().__init__("rerun", **kwargs)
@@ -34,6 +45,9 @@ class RerunNode(TwinNode):
         self.turnout = load_turnout(turnout)
         if rrd:
             Path(rrd).parent.mkdir(parents=True, exist_ok=True)
+            kept = keep_previous(Path(rrd))
+            if kept is not None:  # a restart: the earlier recording is kept, not overwritten
+                self.get_logger().warning(f"{rrd} exists: kept as {kept}")
         self.rec = TwinRecording(self.turnout, rrd_path=rrd or None, serve_port=port if serve else None)
         if serve:
             self.get_logger().info(f"rerun viewer: rerun --connect {self.rec.uri}")
