@@ -3,15 +3,36 @@
 `turnout_twin.nodes` configures the environment on import (turnout_twin.rosenv); it is
 imported here first, so every test and every child process it starts (which inherits
 os.environ) stays on loopback. The domain id is the test domain, not the project's
-runtime domain, so a demo running on the same machine does not see the tests.
+runtime domain, so a demo running on the same machine does not see the tests, and each
+test session claims its own (60..99), so two suites at once do not see each other.
 """
 from __future__ import annotations
 
 import os
 
-# one domain per pytest-xdist worker; 60.. are turnout-twin's test domains
-_worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("TURNOUT_TWIN_TEST_DOMAIN", str(60 + int(_worker.lstrip("gw") or 0)))
+
+
+def _claim_test_domain(first: int = 60, last: int = 99) -> int:
+    """A DDS domain no other test run on this machine holds (a lock file per domain, held for
+    the whole session): two suites at once (a CI clone beside a working checkout) would
+    otherwise see each other's nodes, which have the same names."""
+    import fcntl
+    import tempfile
+
+    for dom in range(first, last + 1):
+        f = open(os.path.join(tempfile.gettempdir(), f"turnout-twin-test-domain-{dom}.lock"), "w")  # noqa: SIM115
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _held.append(f)  # released when the process exits
+        return dom
+    raise RuntimeError(f"no free turnout-twin test domain in {first}..{last}")
+
+
+_held: list = []
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("TURNOUT_TWIN_TEST_DOMAIN") or str(_claim_test_domain())
 
 import turnout_twin.nodes  # noqa: E402,F401  - configures DDS before rclpy is imported anywhere
 

@@ -151,7 +151,8 @@ def test_composed_graph_in_one_process_gives_the_same_crossing_state(bag, replay
 
 
 def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
-    """The stiffness, forecast and profile nodes are SIGKILLed once the calibration is published,
+    """The ingest node is SIGKILLed as soon as it has handled a block and restarted (the replayer
+    sends it the sensor blocks again). The stiffness, forecast and profile nodes are SIGKILLed once the calibration is published,
     before the third passage is fused, and restarted. The stiffness and forecast nodes resume from
     their state files, the profile node from the scans (transient local) delivered again; no passage
     is lost or counted twice, and the results equal those of the uninterrupted replay (issue 8)."""
@@ -161,8 +162,14 @@ def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
     killed = {}
 
     def chaos(graph, reports):
+        ing = reports.get(("/turnout/ingest", "geophone/raw"))
+        if "ingest_at" not in killed and ing is not None and ing.done >= 1:
+            killed["ingest_at"] = ing.done  # blocks handled: its open train and stream state die with it
+            graph.procs["ingest"].kill()
+            graph.procs["ingest"].wait(10)
+            graph.start_node("ingest")
         r = reports.get(("/turnout/stiffness", "passages"))
-        if killed or r is None or r.published < 1 or r.done >= 3:
+        if "done_before_kill" in killed or r is None or r.published < 1 or r.done >= 3:
             return
         killed["done_before_kill"] = r.done
         for name in ("stiffness", "forecast", "profile"):
@@ -173,6 +180,10 @@ def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
 
     doc = replay_bag(str(bag), tmp_path, overrides=FAST, hook=chaos)
     assert killed["done_before_kill"] in (1, 2)  # calibrated and published; passage 3 not yet fused
+    # the restarted ingest was sent the sensor blocks again and produced the same passages (same ids)
+    assert "/turnout/ingest" in doc["consumer_restarts"] and doc["resent_after_restart"] >= killed["ingest_at"]
+    assert doc["received"]["/turnout/ingest geophone/raw"] == doc["sent"]["geophone/raw"]
+    assert doc["passages_unique"] == 3
     assert doc["diagnostics"]["/turnout/stiffness"]["state_restored"] == "1"
     est = _json(tmp_path / "stiffness.json")
     assert est["passages_used"] == 3

@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import faulthandler
 import math
+import os
 import signal
+import socket
 import threading
 import time
 from collections import Counter
@@ -68,6 +70,8 @@ class TwinNode(Node):
         self._flow: dict[str, dict[str, Any]] = {}
         self._out: dict[str, tuple[int, int]] = {}  # output topic -> (published, newest stamp)
         self._busy = False  # a worker has (or will start) a run not reflected in any output yet
+        self._incarnation = f"{socket.gethostname()}:{os.getpid()}:{time.time_ns()}"
+        self._seq = 0
         self._flow_lock = threading.Lock()
         self._progress_pub = self.create_publisher(Progress, PROGRESS, QOS_PROGRESS)
 
@@ -161,7 +165,9 @@ class TwinNode(Node):
     def _publish_progress(self, topic: str) -> None:
         f = self._flow[topic]
         published, last_out = self._out.get(f["output"], (0, 0))
-        msg = Progress(node=self.get_fully_qualified_name(), input_topic=topic, received=f["received"],
+        self._seq += 1
+        msg = Progress(node=self.get_fully_qualified_name(), incarnation=self._incarnation, seq=self._seq,
+                       input_topic=topic, received=f["received"],
                        done=f["done"], pending=max(0, f["received"] - f["done"]) + int(self._busy), last_input_stamp=to_time(f["last_in"]),
                        output_topic=f["output"], published=published, last_output_stamp=to_time(last_out))
         msg.header.stamp = self.get_clock().now().to_msg()

@@ -31,6 +31,12 @@ from turnout_twin.nodes.convert import to_time
 
 #: raw topics a replay publishes (the contract of a field bag, INTERFACES.md section 2)
 RAW_TOPICS = ("geophone/raw", "accelerometer/raw", "profile/scan")
+#: of those, the volatile ones: a consumer that restarts is sent them again from the start of the
+#: bag (scans are transient local: DDS delivers them again by itself)
+RESENT_ON_RESTART = ("geophone/raw", "accelerometer/raw")
+#: outstanding messages allowed per topic (beyond the overall window): scans come in bursts of
+#: tens and their consumers are the slowest; small bursts keep every transport queue short
+TOPIC_WINDOW = {"profile/scan": 8}
 
 
 class ReplayError(RuntimeError):
@@ -48,13 +54,16 @@ class ReplaySummary:
     publish_time_s: float = 0.0
     drain_time_s: float = 0.0
     flow_waits: int = 0
+    restarts: list[str] = field(default_factory=list)
+    resent: int = 0
 
     def to_json_dict(self) -> dict:
         return {"bag": self.bag, "sent": self.sent, "skipped_topics": self.skipped, "bag_errors": self.bag_errors,
                 "bag_span_s": round(self.bag_span_s, 3), "wall_time_s": round(self.wall_time_s, 3),
                 "publish_time_s": round(self.publish_time_s, 3), "drain_time_s": round(self.drain_time_s, 3),
                 "speedup_vs_bag_span": round(self.bag_span_s / self.wall_time_s, 1) if self.wall_time_s else None,
-                "flow_control_waits": self.flow_waits}
+                "flow_control_waits": self.flow_waits, "consumer_restarts": self.restarts,
+                "resent_after_restart": self.resent}
 
 
 def _msg_type(msgtype: str):
@@ -86,7 +95,7 @@ class ProgressLine:
 class ReplayNode(TwinNode):
     """Publishes a bag into the graph (see the module docstring). Drive it with `replay()`."""
 
-    def __init__(self, *, namespace: str = DEFAULT_NAMESPACE, window: int = 200, **kwargs) -> None:
+    def __init__(self, *, namespace: str = DEFAULT_NAMESPACE, window: int = 64, **kwargs) -> None:
         super().__init__("replay", namespace=namespace, **kwargs)
         if not 1 <= window < QOS_SENSOR_REPLAY.depth:
             raise ValueError(f"window must be in [1, {QOS_SENSOR_REPLAY.depth}), got {window}")
@@ -99,9 +108,26 @@ class ReplayNode(TwinNode):
             qos = QOS_SCANS if name == "profile/scan" else QOS_SENSOR_REPLAY
             self.pubs[name] = self.create_publisher(_msg_type(TOPIC_TYPES[name]), name, qos)
         self.flush_client = self.create_client(Trigger, REPLAY_FLUSH)
+        self.restarted: set[tuple[str, str]] = set()
+        self._incarnations: dict[str, list[str]] = {}
+        self._seq: dict[tuple[str, str], int] = {}
 
     def on_progress(self, msg: Progress) -> None:
-        self.reports[(msg.node, msg.input_topic)] = ProgressRecord(
+        known = self._incarnations.setdefault(msg.node, [])
+        if msg.incarnation not in known:
+            known.append(msg.incarnation)
+            if len(known) > 1:  # a new process of a node seen before: it restarted
+                self.restarted.update((n, t) for n, t in self.reports if n == msg.node)
+                self.restarted.add((msg.node, msg.input_topic))
+                for key in [k for k in self.reports if k[0] == msg.node]:
+                    del self.reports[key], self._seq[key]
+        if msg.incarnation != known[-1]:
+            return  # a late report of a dead process
+        key = (msg.node, msg.input_topic)
+        if msg.seq <= self._seq.get(key, 0):
+            return  # DDS delivered an older report after a newer one
+        self._seq[key] = int(msg.seq)
+        self.reports[key] = ProgressRecord(
             msg.node, msg.input_topic, int(msg.received), int(msg.done), int(msg.pending),
             stamp_ns_of(msg.last_input_stamp), msg.output_topic, int(msg.published), stamp_ns_of(msg.last_output_stamp))
 
@@ -165,6 +191,57 @@ def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, 
         print(f"replay: warning: {err}", file=sys.stderr, flush=True)
 
     last_clock = -1
+    high = dict(sent)  # the most ever sent per topic (a restart resets `sent` for the catch-up)
+
+    def publish(m) -> None:
+        """Flow-controlled: waits while a window of messages is outstanding, catching up restarts."""
+        while True:
+            if node.restarted:
+                catch_up()
+            cap = TOPIC_WINDOW.get(m.name, node.window)
+            if in_flight(node.reports, sent) >= node.window:
+                summary.flow_waits += 1
+                _wait_flow(node, executor, sent, stall_timeout_s, lambda: show(count, "waiting for the graph"))
+            elif in_flight(node.reports, {m.name: sent[m.name]}) >= cap:
+                summary.flow_waits += 1
+                _wait_flow(node, executor, {m.name: sent[m.name]}, stall_timeout_s,
+                           lambda: show(count, "waiting for the graph"), limit=cap - 1)
+            else:
+                break
+        node.pubs[m.name].publish(m.raw)
+        sent[m.name] += 1
+        high[m.name] = max(high[m.name], sent[m.name])
+
+    def catch_up() -> None:
+        """A consumer of volatile raw topics restarted: send it those topics again from the start.
+
+        Its outputs are then produced again, identically (deterministic), and the consumers
+        downstream skip what they already had (passages are idempotent by id).
+        """
+        while node.restarted:
+            who, node.restarted = set(node.restarted), set()
+            topics = sorted({t for _, t in who if t in RESENT_ON_RESTART and high[t]})
+            summary.restarts += sorted({n for n, _ in who})
+            print(f"replay: {', '.join(sorted({n for n, _ in who}))} restarted; sending "
+                  f"{', '.join(topics) or 'nothing'} again from the start", file=sys.stderr, flush=True)
+            if not topics:
+                continue
+            _spin_until(executor, matched, startup_timeout_s)
+            for t in topics:
+                sent[t] = 0
+            for m2 in read_bag(bag, names=set(topics), on_error=lambda e: None):
+                if node.restarted:
+                    break  # restarted again: start over
+                if m2.name not in topics or m2.msgtype != TOPIC_TYPES[m2.name] or sent[m2.name] >= high[m2.name]:
+                    if all(sent[t] >= high[t] for t in topics):
+                        break
+                    continue
+                while in_flight(node.reports, sent) >= node.window and not node.restarted:
+                    _wait_flow(node, executor, sent, stall_timeout_s, lambda: None)
+                node.pubs[m2.name].publish(m2.raw)
+                sent[m2.name] += 1
+                summary.resent += 1
+
     for m in read_bag(bag, on_error=errors):
         count += 1
         if m.name not in node.pubs:
@@ -177,24 +254,17 @@ def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, 
         delay = pacer.delay(m.stamp_ns, time.monotonic())
         if delay > 0:
             _spin_until(executor, lambda: False, delay)
-        if in_flight(node.reports, sent) >= node.window:
-            summary.flow_waits += 1
-            _wait_flow(node, executor, sent, stall_timeout_s, lambda: show(count, "waiting for the graph"))
         if m.stamp_ns > last_clock:
             node.clock_pub.publish(Clock(clock=to_time(m.stamp_ns)))
             last_clock = m.stamp_ns
-        node.pubs[m.name].publish(m.raw)
-        sent[m.name] += 1
+        publish(m)
         executor.spin_once(timeout_sec=0)
         show(count)
-    summary.sent = {k: v for k, v in sent.items() if v}
+    summary.sent = {k: v for k, v in high.items() if v}
     summary.publish_time_s = time.monotonic() - t_start
     show(count, "all published; waiting for the graph to finish", force=True)
 
     t_drain = time.monotonic()
-    _wait_flow(node, executor, sent, stall_timeout_s, lambda: None, until_empty=True)
-    if sent["geophone/raw"] or sent["accelerometer/raw"]:
-        _flush_ingest(node, executor, startup_timeout_s)
     reason = [""]
 
     def drained() -> bool:
@@ -209,8 +279,17 @@ def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, 
             print(f"replay: graph still busy after {last_note[0] - t_drain:.0f} s: {reason[0]}", file=sys.stderr,
                   flush=True)
 
-    if not _spin_until(executor, drained, drain_timeout_s, tick=tick):
-        raise ReplayError(f"graph did not finish within {drain_timeout_s:.0f} s: {reason[0]}")
+    while True:
+        catch_up()
+        _wait_flow(node, executor, sent, stall_timeout_s, lambda: None, until_empty=True)
+        if node.restarted:
+            continue
+        if sent["geophone/raw"] or sent["accelerometer/raw"]:
+            _flush_ingest(node, executor, startup_timeout_s)
+        if not _spin_until(executor, lambda: drained() or bool(node.restarted), drain_timeout_s, tick=tick):
+            raise ReplayError(f"graph did not finish within {drain_timeout_s:.0f} s: {reason[0]}")
+        if not node.restarted:
+            break
     summary.drain_time_s = time.monotonic() - t_drain
     summary.wall_time_s = time.monotonic() - t_start
     if progress:
@@ -221,10 +300,13 @@ def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, 
 
 
 def _wait_flow(node: ReplayNode, executor, sent: dict[str, int], stall_timeout_s: float, tick,
-               until_empty: bool = False) -> None:
-    limit = 0 if until_empty else node.window - 1
+               until_empty: bool = False, limit: int | None = None) -> None:
+    """Spin until at most `limit` (default: window - 1; 0 with until_empty) of `sent` are outstanding,
+    or a consumer restarted. Raises ReplayError if nothing moves for stall_timeout_s."""
+    if limit is None:
+        limit = 0 if until_empty else node.window - 1
     last = (in_flight(node.reports, sent), time.monotonic())
-    while in_flight(node.reports, sent) > limit:
+    while in_flight(node.reports, sent) > limit and not node.restarted:
         executor.spin_once(timeout_sec=0.02)
         tick()
         now_in = in_flight(node.reports, sent)
