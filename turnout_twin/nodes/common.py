@@ -19,6 +19,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -171,7 +172,7 @@ class TwinNode(Node):
                        done=f["done"], pending=max(0, f["received"] - f["done"]) + int(self._busy), last_input_stamp=to_time(f["last_in"]),
                        output_topic=f["output"], published=published, last_output_stamp=to_time(last_out))
         msg.header.stamp = self.get_clock().now().to_msg()
-        self._progress_pub.publish(msg)
+        self.publish_unless_shutting_down(self._progress_pub, msg)
 
     def publish_diagnostics(self) -> None:
         level, message = self._status
@@ -180,7 +181,18 @@ class TwinNode(Node):
         status.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(self.counters.items())]
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self.get_clock().now().to_msg()
-        self._diag_pub.publish(arr)
+        self.publish_unless_shutting_down(self._diag_pub, arr)
+
+    def publish_unless_shutting_down(self, pub, msg) -> bool:
+        """Publish; a callback still running while SIGINT shuts the context down must not turn a
+        clean stop into a crash (the message has nowhere to go then anyway)."""
+        try:
+            pub.publish(msg)
+            return True
+        except RCLError:
+            if self.context.ok():
+                raise
+            return False
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
@@ -199,6 +211,10 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+        # shut down while a callback was publishing: a clean stop
     except ValueError as exc:  # bad parameter: one clear line, non-zero exit
         print(f"error: {exc}", flush=True)
         return 2
