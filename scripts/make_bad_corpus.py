@@ -240,6 +240,87 @@ def bags(out: Path) -> None:
         w.write("profile/scan", m, T0 + 5 * DT)
 
 
+def flip_summary_topic(bag: Path) -> None:
+    """Change one letter of the geophone topic's name in the MCAP summary's channel record."""
+    f = mcap_of(bag)
+    data = bytearray(f.read_bytes())
+    summary_start = int.from_bytes(data[-37 + 9:-37 + 17], "little")
+    at = data.index(b"/turnout/geophone/raw", summary_start) + len("/turnout/geophone/r")
+    data[at] ^= ord("a") ^ ord("b")                      # .../raw -> .../rbw
+    f.write_bytes(bytes(data))
+
+
+def db3_of(bag: Path) -> Path:
+    return next(bag.glob("*.db3"))
+
+
+def blob_offset(bag: Path, row: int) -> int:
+    """Byte offset in the .db3 of the first bytes of a message row's data (found by content:
+    the random samples make it unique)."""
+    import sqlite3
+    f = db3_of(bag)
+    with sqlite3.connect(f"{f.resolve().as_uri()}?mode=ro", uri=True) as db:
+        (blob,) = db.execute("SELECT data FROM messages WHERE id = ?", (row,)).fetchone()
+    data = f.read_bytes()
+    at = data.index(blob[:64])
+    assert data.count(blob[:64]) == 1
+    return at
+
+
+def checksum_bags(out: Path) -> None:
+    """Damage only checksums find: the MCAP summary, rosbag2 sqlite3 bags (SQLite keeps none).
+
+    Written after bags() so the random stream of the items above is unchanged. The sqlite3
+    bags carry 6 channels (small rows: several per b-tree page, as rosbag2 writes them)."""
+    def small(k: int):
+        return block(k, quiet()[:6], ids=IDS[:6])
+
+    # one letter of a topic name changed in the summary (its CRC finds it; without, the geophone
+    # blocks would be read under /turnout/geophone/rbw, and a contract reader would get none)
+    with writer(out, "corrupted_summary", compress=False, chunk_bytes=4 * 6 * BLOCK * 4) as w:
+        for k in range(20):
+            put(w, k, small(k))
+    flip_summary_topic(out / "corrupted_summary")
+
+    # 4 bytes flipped in the middle of message row 6's data: BagWriter's CRC32 per message finds it
+    with writer(out, "sqlite_flipped_bytes", storage="sqlite3", compress=False) as w:
+        for k in range(20):
+            put(w, k, small(k))
+    f = db3_of(out / "sqlite_flipped_bytes")
+    data = bytearray(f.read_bytes())
+    at = blob_offset(out / "sqlite_flipped_bytes", 6) + 600
+    for i in range(4):
+        data[at + i] ^= 0xFF
+    f.write_bytes(bytes(data))
+
+    # a row whose bytes are not a SensorBlock (a faulty recorder: its CRC matches the junk)
+    with writer(out, "sqlite_garbage_row", storage="sqlite3", compress=False) as w:
+        for k in range(10):
+            put(w, k, small(k))
+            if k == 4:
+                junk = b"\x00\x01\x00\x00" + RNG.integers(0, 256, 200, dtype=np.uint8).tobytes()
+                w.write_raw("geophone/raw", "turnout_twin_msgs/msg/SensorBlock", junk, T0 + k * DT + 1)
+
+    # the b-tree page holding message row 20 overwritten (bad sector, a copy gone wrong)
+    with writer(out, "sqlite_damaged_page", storage="sqlite3", compress=False) as w:
+        for k in range(40):
+            put(w, k, small(k))
+    f = db3_of(out / "sqlite_damaged_page")
+    data = bytearray(f.read_bytes())
+    page = 4096
+    start = blob_offset(out / "sqlite_damaged_page", 20) // page * page
+    data[start:start + page] = bytes(range(256)) * (page // 256)
+    f.write_bytes(bytes(data))
+
+    # a recording cut short: SQLite reads none of a database shorter than its header says
+    with writer(out, "sqlite_truncated", storage="sqlite3", compress=False) as w:
+        for k in range(20):
+            put(w, k, small(k))
+    f = db3_of(out / "sqlite_truncated")
+    data = f.read_bytes()
+    f.write_bytes(data[:int(len(data) * 0.6)])
+
+
 def _cdr_string(text: str, pos: int) -> bytes:
     """A CDR string at byte `pos` of the payload (after the 4-byte encapsulation)."""
     pad = (-pos) % 4
@@ -391,6 +472,7 @@ def main(argv: list[str]) -> int:
     for sub in ("config", "calipri"):
         shutil.rmtree(out / sub, ignore_errors=True)
     bags(out)
+    checksum_bags(out)
     configs(out)
     calipri(out)
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())

@@ -67,6 +67,19 @@ BAGS = {
                                     "(MAX_CHANNELS_PER_BLOCK)",
                                     "SensorBlock.sample_rate_hz: expected a positive number up to 20000 Hz "
                                     "(MAX_SAMPLE_RATE_HZ), got 1000000000.0"]),
+    "corrupted_summary": (20, [], 1, ["corrupted_summary.mcap: summary checksum mismatch (summary_crc of the footer",
+                                      "scanned the data section instead"]),
+    "sqlite_flipped_bytes": (19, [], 1, ["sqlite_flipped_bytes.db3: message row 6 (/turnout/geophone/raw @ "
+                                         "1773468000500000000 ns): checksum mismatch (CRC32 in turnout_twin_crc32)"]),
+    "sqlite_garbage_row": (11, [5], 0, ["cannot decode turnout_twin_msgs/msg/SensorBlock"]),
+    "sqlite_damaged_page": (36, [], 2, ["sqlite_damaged_page.db3: message rows 18 to 21 unreadable (database disk "
+                                        "image is malformed): 4 messages lost",
+                                        "metadata.yaml lists 40 messages, 36 can be read"]),
+}
+#: bags that cannot be opened at all: the BagError's text
+UNOPENABLE = {
+    "sqlite_truncated": "sqlite_truncated.db3: cannot read the database (database disk image is malformed): cut at "
+                        "byte 44236, its header claims 73728 bytes",
 }
 
 
@@ -74,12 +87,12 @@ def test_the_corpus_is_small_and_every_bag_is_listed():
     size = sum(p.stat().st_size for p in BAD.rglob("*") if p.is_file())
     assert size < 1_000_000
     bags = {p.name for p in BAD.iterdir() if p.is_dir()} - {"config", "calipri"}
-    assert bags == set(BAGS)
+    assert bags == set(BAGS) | set(UNOPENABLE)
     readme = (BAD / "README.md").read_text()
     for p in BAD.rglob("*"):
         if p.is_file() and p.name != "README.md" and p.parent.name in ("config", "calipri"):
             assert f"`{p.name}`" in readme, p.name
-    for name in BAGS:
+    for name in [*BAGS, *UNOPENABLE]:
         assert f"`{name}/`" in readme
 
 
@@ -95,7 +108,7 @@ def _ingest(bag: Path, limits: SignalLimits | None = None):
             streams[KIND_OF[m.name]].add_block(stamp_ns(msg.header.stamp), msg.sample_rate_hz, list(msg.channel_ids),
                                                data)
             outcomes.append(None)
-        except (MessageError, StreamError) as exc:
+        except (BagError, StreamError) as exc:  # MessageError is a BagError; so is CDR that does not decode
             outcomes.append(str(exc))
     return outcomes, damage, streams
 
@@ -431,3 +444,199 @@ def test_flipped_bytes_are_found_or_harmless(tmp_path):
             continue  # header or magic hit: the file does not open
         assert got <= original, at
         assert errors or got == original, at
+
+
+# --- bags that cannot be opened, sqlite3 under any cut and flipped byte, the MCAP summary -----------
+@pytest.mark.parametrize("name", sorted(UNOPENABLE))
+def test_an_unopenable_bag_is_one_clear_error(name, capsys, monkeypatch):
+    from turnout_twin.cli import main
+
+    with pytest.raises(BagError) as exc:
+        list(read_bag(BAD / name))
+    assert UNOPENABLE[name] in str(exc.value) and str(BAD / name) in str(exc.value)
+    with pytest.raises(BagError, match="cut at byte"):
+        bag_summary(BAD / name)
+    monkeypatch.chdir(REPO)
+    assert main(["bag-info", f"tests/data/bad/{name}"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and UNOPENABLE[name] in err[0], err
+
+
+def _small_sqlite_bag(path: Path) -> list[tuple[int, bytes]]:
+    from turnout_twin.bags import BagWriter, sensor_block
+
+    rng = np.random.default_rng(2)
+    with BagWriter(path, storage="sqlite3") as w:
+        for k in range(30):
+            t = 1_773_468_000_000_000_000 + k * 20_000_000
+            w.write("geophone/raw", sensor_block(stamp_ns=t, turnout_id=TURNOUT.name, sensor_kind="geophone",
+                                                 channel_ids=IDS[:3], sample_rate_hz=500.0,
+                                                 data=rng.normal(0, 1e-5, (3, 40))), t)
+    return [(m.stamp_ns, m.raw) for m in read_bag(path)]
+
+
+def test_sqlite_flipped_bytes_are_found_or_harmless(tmp_path):
+    """As for MCAP: a flipped byte anywhere in a .db3 gives at most a BagError, and no altered
+    message (stamp or data) gets through: BagWriter stores a CRC32 per message row."""
+    bag = tmp_path / "b"
+    original = set(_small_sqlite_bag(bag))
+    assert len(original) == 30
+    f = next(bag.glob("*.db3"))
+    data = f.read_bytes()
+    rng = np.random.default_rng(11)
+    found = 0
+    for at in rng.choice(len(data), 150, replace=False):
+        bad = bytearray(data)
+        bad[at] ^= 1 << int(rng.integers(8))
+        f.write_bytes(bytes(bad))
+        errors = []
+        try:
+            got = {(m.stamp_ns, m.raw) for m in read_bag(bag, on_error=errors.append)}
+        except BagError as exc:  # a header or schema page hit: the bag does not open, and says why
+            assert str(f) in str(exc)
+            continue
+        assert got <= original, at
+        assert errors or got == original, at
+        found += bool(errors)
+    assert found > 10  # flips inside the rows were met and found
+
+
+def test_sqlite_cut_is_named():
+    with pytest.raises(BagError, match=r"sqlite_truncated\.db3: .*cut at byte 44236"):
+        list(read_bag(BAD / "sqlite_truncated"))
+
+
+def test_sqlite_damage_counts_in_estimate_stiffness_json():
+    found = passages_from_bag(BAD / "sqlite_damaged_page", TURNOUT, {})
+    assert (found.blocks, found.bad_blocks, found.bag_damage) == (36, 0, 2)
+    assert "message rows 18 to 21 unreadable" in found.rejected[0]
+
+
+def test_the_writer_sets_the_mcap_summary_crc(tmp_path):
+    """summary_crc (MCAP spec: CRC32 from the summary start through the footer's
+    summary_offset_start) is written, and a flipped byte in the summary is found: the file is
+    then read by scanning, and nothing is lost."""
+    import struct
+    import zlib
+
+    bag = tmp_path / "b"
+    original = _small_bag(bag)
+    f = next(bag.glob("*.mcap"))
+    data = f.read_bytes()
+    footer = len(data) - 37
+    summary_start = struct.unpack_from("<Q", data, footer + 9)[0]
+    crc = struct.unpack_from("<I", data, footer + 25)[0]
+    assert crc and crc == zlib.crc32(data[summary_start:footer + 25])
+    assert bag_summary(bag)["damage"] == []
+    for at in range(summary_start, footer + 25, 7):
+        bad = bytearray(data)
+        bad[at] ^= 0x10
+        f.write_bytes(bytes(bad))
+        errors = []
+        got = [(m.stamp_ns, m.raw) for m in read_bag(bag, on_error=errors.append)]
+        assert got == original, at
+        assert errors and ("summary checksum mismatch" in str(errors[0]) or "summary" in str(errors[0])), at
+
+
+def test_a_corrupted_summary_loses_no_topic():
+    """Without the summary CRC, the renamed channel would carry the 20 blocks off the contract topic."""
+    got = [m for m in read_bag(BAD / "corrupted_summary", names={"geophone/raw"}, on_error=lambda e: None)]
+    assert len(got) == 20 and {m.topic for m in got} == {"/turnout/geophone/raw"}
+
+
+# --- profile scans of a history bag (recalibrate) --------------------------------------------------
+def _history_with_bag(folder: Path, bad: bool, *, cut: bool = False) -> None:
+    from turnout_twin.bags import BagWriter, profile_scan
+    from turnout_twin.bags.messages import PROFILE_SCAN, header
+    from turnout_twin.bags.typestore import msg_class
+    from turnout_twin.ingest.crossing import nominal_crossing_sections
+
+    folder.mkdir(parents=True)
+    (folder / "history.yaml").write_text('traffic: er20_vienna\nturnout: at_60e1_500_1in12\n'
+                                         'start_time: "2026-01-05T08:00:00Z"\nsource: "tests/test_bad_input.py"\n')
+    t0 = 1_767_600_000_000_000_000  # 2026-01-05T08:00:00Z
+    Scan = msg_class(PROFILE_SCAN)
+    with BagWriter(folder / "scans", chunk_bytes=2000, compress=False) as w:
+        for survey, (days, low) in enumerate(((0, 0.0), (60, 0.4e-3), (120, 0.9e-3))):
+            t = t0 + days * 86_400 * 10**9
+            secs = nominal_crossing_sections([0.1, 0.2, 0.3, 0.4], time_ns=t, turnout_id="at_60e1_500_1in12",
+                                             lowering=lambda rail, x, low=low: low * (x > 0.15))
+            for j, s in enumerate(secs):
+                w.write("profile/scan", profile_scan(stamp_ns=s.time_ns + j, turnout_id=s.turnout_id, rail=s.rail,
+                                                     position_m=s.position_m, y_m=s.y_m, z_m=s.z_m), t + j)
+            if bad:  # beside every survey: scans that break the contract
+                y = np.linspace(-0.035, 0.035, 61, dtype=np.float32)
+                z = (-y ** 2).astype(np.float32)
+                nan_z = z.copy()
+                nan_z[7] = np.nan
+                for k, (rail, yy, zz) in enumerate((("crossing_nose", y, nan_z), ("crossing_nose", y, z[:-1]),
+                                                     ("nose_tip", y, z), ("wing_rail", y * 1000, z * 1000),
+                                                     ("wing_rail", np.zeros(0, np.float32), np.zeros(0, np.float32)))):
+                    m = Scan(header=header(t + 100 + k, "at_60e1_500_1in12"), rail=rail, position_m=0.25,
+                             y_m=np.asarray(yy, np.float32), z_m=np.asarray(zz, np.float32))
+                    w.write("profile/scan", m, t + 100 + k)
+    if cut:
+        f = next((folder / "scans").glob("*.mcap"))
+        data = f.read_bytes()
+        f.write_bytes(data[:int(len(data) * 0.8)])
+
+
+def test_bad_scans_in_a_history_bag_are_skipped_and_counted(tmp_path):
+    from turnout_twin.forecast.history import load_history
+
+    _history_with_bag(tmp_path / "clean", bad=False)
+    _history_with_bag(tmp_path / "dirty", bad=True)
+    clean, dirty = load_history(tmp_path / "clean"), load_history(tmp_path / "dirty")
+    assert clean.rejected == [] and (clean.bad_scans, clean.bag_damage) == (0, 0)
+    assert (dirty.bad_scans, dirty.bag_damage) == (15, 0) and len(dirty.rejected) == 15
+    assert dirty.scans_used == clean.scans_used == 24  # wing rail and nose at 4 positions, 3 surveys
+    assert [(o.mgt, o.change_m) for o in dirty.crossing] == [(o.mgt, o.change_m) for o in clean.crossing]
+    assert len(clean.crossing) == 2 and clean.crossing[-1].change_m == pytest.approx(0.9e-3, rel=1e-3)
+    text = "\n".join(dirty.rejected)
+    for expected in ("ProfileScan.z_m[7]: expected a finite number, got nan",
+                     "ProfileScan: y_m and z_m need the same length >= 2, got 61 and 60",
+                     "ProfileScan.rail: expected one of",
+                     "ProfileScan.y_m[0]: -35 m lies more than 0.5 m from the rail axis (mm sent as m?)",
+                     "ProfileScan: y_m and z_m need the same length >= 2, got 0 and 0"):
+        assert text.count(expected) == 3, expected
+    assert all(line.startswith(f"{tmp_path / 'dirty' / 'scans'}: /turnout/profile/scan @ ") for line in dirty.rejected)
+
+
+def test_a_damaged_history_bag_is_counted_and_reported_by_the_cli(tmp_path, capsys):
+    import argparse
+
+    from turnout_twin.forecast.history import load_history
+
+    _history_with_bag(tmp_path / "h", bad=True, cut=True)
+    h = load_history(tmp_path / "h")
+    assert h.bag_damage == 2 and any("cut at byte" in r for r in h.rejected)
+    assert h.bad_scans >= 5 and h.scans_used >= 14 and len(h.crossing) >= 1
+    # the CLI prints every skip on stderr (the fit itself is tested in test_forecast_recalibrate)
+    from turnout_twin.forecast import cli
+
+    def fake_recalibrate(turnout, hist, **kw):
+        raise cli._cli_error()("stop after loading")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr("turnout_twin.forecast.recalibration.recalibrate", fake_recalibrate)
+        with pytest.raises(Exception, match="stop after loading"):
+            cli.run_recalibrate(argparse.Namespace(history=str(tmp_path / "h"), turnout=None, json=True))
+    err = capsys.readouterr().err
+    assert err.count("turnout-twin recalibrate: skipped: ") == len(h.rejected)
+    assert f"{h.bad_scans} profile scans refused, 2 damaged bag parts; {h.scans_used} scans used" in err
+
+
+def test_a_history_of_bad_scans_only_says_why_it_has_no_observations(tmp_path):
+    from turnout_twin.bags import BagWriter
+    from turnout_twin.bags.messages import PROFILE_SCAN, header
+    from turnout_twin.bags.typestore import msg_class
+    from turnout_twin.forecast.history import load_history
+
+    (tmp_path / "h").mkdir()
+    (tmp_path / "h" / "history.yaml").write_text('traffic: er20_vienna\nstart_time: "2026-01-05T08:00:00Z"\n')
+    with BagWriter(tmp_path / "h" / "scans") as w:
+        y = np.linspace(-0.03, 0.03, 5, dtype=np.float32)
+        w.write("profile/scan", msg_class(PROFILE_SCAN)(header=header(1, "x"), rail="wing_rail", position_m=float("nan"),
+                                                       y_m=y, z_m=y), 1)
+    with pytest.raises(ConfigError, match=r"no observations \(settlement.csv, crossing.csv or scans\); 1 rejected: "
+                                          r".*ProfileScan.position_m: expected a finite number, got nan"):
+        load_history(tmp_path / "h")

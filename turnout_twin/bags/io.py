@@ -1,11 +1,13 @@
 """Read and write rosbag2 bags (MCAP or sqlite3) with the twin's types.
 
 Bags written here embed the message definitions (rosbags does) and a CRC32 per MCAP
-chunk, so any rosbag2 tool reads them back without turnout_twin_msgs installed and a
-flipped byte is found. Reading never stops at the first damage: MCAP files are read
-chunk by chunk (`bags.mcap`: a bad chunk is skipped, a recording cut short is read up to
-the cut), other storages through rosbags; every damage is reported through `on_error`
-and reading goes on with what is left.
+chunk and of the MCAP summary (a CRC32 per message in sqlite3), so any rosbag2 tool reads
+them back without turnout_twin_msgs installed and a flipped byte is found. Reading never
+stops at the first damage: MCAP files are read chunk by chunk (`bags.mcap`: a bad chunk is
+skipped, a recording cut short is read up to the cut, an altered summary is replaced by a
+scan), sqlite3 files row by row (`bags.sqlite`: a damaged page costs its rows, a bad row
+itself), file-compressed bags through rosbags; every damage is reported through
+`on_error` and reading goes on with what is left.
 """
 from __future__ import annotations
 
@@ -21,13 +23,17 @@ import yaml
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter
+from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
 from turnout_twin.bags.errors import BagError
 from turnout_twin.bags.mcap import McapFile
+from turnout_twin.bags.sqlite import CRC_TABLE, SqliteFile, message_crc
 from turnout_twin.bags.typestore import bag_typestore, typestore
 from turnout_twin.interfaces import DEFAULT_NAMESPACE, TOPIC_TYPES, full_topic, relative_topic
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+#: storages read by the project's own tolerant readers (damage skipped and reported)
+_TOLERANT = {"mcap": McapFile, "sqlite3": SqliteFile}
 #: rosbags' own chunk size (an MCAP chunk is closed once its records pass it), bytes
 DEFAULT_CHUNK_BYTES = 2**20
 _NO_HASH = "RIHS01_" + "0" * 64
@@ -74,9 +80,43 @@ class _CheckedMcapWriter(McapWriter):
         self.bio.write(struct.pack("<I", zlib.crc32(records)))
         self.bio.seek(end)
 
+    def close(self, version: int, metadata: str) -> None:
+        super().close(version, metadata)
+        # rosbags writes summary_crc 0 ("not available"); set it, so that an altered chunk
+        # index or channel record is found on reading (the reader then scans the data section).
+        # MCAP spec: CRC32 from the summary start up to and including the footer's
+        # summary_offset_start field
+        with self.path.open("r+b") as f:
+            footer_at = f.seek(0, 2) - 37
+            f.seek(footer_at + 9)
+            summary_start = struct.unpack("<Q", f.read(8))[0]
+            if summary_start:
+                f.seek(summary_start)
+                crc = zlib.crc32(f.read(footer_at + 25 - summary_start))
+                f.seek(footer_at + 25)
+                f.write(struct.pack("<I", crc))
+
+
+class _CheckedSqlite3Writer(Sqlite3Writer):
+    """rosbags' sqlite3 storage with a CRC32 of every message (topic, stamp, data) in a side table.
+
+    SQLite keeps no checksums: a flipped byte inside a message's blob reads back as a valid
+    row. rosbag2 readers ignore tables they do not know; bags.sqlite checks the CRC.
+    """
+
+    def __init__(self, path: Path, compression: CompressionMode) -> None:
+        super().__init__(path, compression)
+        self.cursor.execute(f"CREATE TABLE {CRC_TABLE}(message_id INTEGER PRIMARY KEY, crc32 INTEGER NOT NULL)")
+
+    def write(self, connection: Any, timestamp: int, data: bytes | memoryview) -> None:
+        super().write(connection, timestamp, data)
+        self.cursor.execute(f"INSERT INTO {CRC_TABLE} VALUES(?, ?)",
+                            (self.cursor.lastrowid, message_crc(connection.id, timestamp, data)))
+
 
 class _Writer(Writer):
-    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _CheckedMcapWriter}
+    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _CheckedMcapWriter,
+                       StoragePlugin.SQLITE3: _CheckedSqlite3Writer}
 
 
 class BagWriter:
@@ -184,7 +224,8 @@ _FORMATS = {MessageDefinitionFormat.MSG: "ros2msg", MessageDefinitionFormat.IDL:
 
 
 class _OpenBag:
-    """The storage files of a bag, open: MCAP through bags.mcap, anything else through rosbags.
+    """The storage files of a bag, open: MCAP through bags.mcap, sqlite3 through bags.sqlite, anything
+    else (file-compressed bags) through rosbags.
 
     `damage` lists what is wrong with the bag's structure, found on opening.
     """
@@ -195,13 +236,13 @@ class _OpenBag:
         self.topics: list[_Topic] = []
         self.start_ns: int | None = None
         self.end_ns: int | None = None
-        self._mcaps: list[tuple[McapFile, dict[int, int]]] = []
+        self._files: list[tuple[McapFile | SqliteFile, dict[int, int]]] = []
         self._reader: Any = None
         self._reader_conns: dict[int, int] = {}
         files, storage, expected = self._layout()
         try:
-            if storage == "mcap":
-                self._open_mcaps(files)
+            if storage in _TOLERANT:
+                self._open_files(files, _TOLERANT[storage])
             else:
                 self._open_rosbags()
         except BaseException:
@@ -215,17 +256,18 @@ class _OpenBag:
         """(storage files, storage id, message count of metadata.yaml)."""
         path = self.path
         if path.is_file():
-            if path.suffix == ".mcap":
-                return [path], "mcap", None
+            if path.suffix in (".mcap", ".db3"):
+                return [path], "mcap" if path.suffix == ".mcap" else "sqlite3", None
             return [path], "rosbags", None
         meta = path / "metadata.yaml"
         if not meta.is_file():
-            files = sorted(path.glob("*.mcap"))
-            if not files:
-                raise BagError(f"{path}: cannot open bag: no metadata.yaml and no .mcap file")
-            self.damage.append(f"{path}: no metadata.yaml (the recorder did not close the bag?); "
-                               f"read the {len(files)} .mcap file(s) found")
-            return files, "mcap", None
+            for storage, suffix in (("mcap", ".mcap"), ("sqlite3", ".db3")):
+                files = sorted(path.glob(f"*{suffix}"))
+                if files:
+                    self.damage.append(f"{path}: no metadata.yaml (the recorder did not close the bag?); "
+                                       f"read the {len(files)} {suffix} file(s) found")
+                    return files, storage, None
+            raise BagError(f"{path}: cannot open bag: no metadata.yaml and no .mcap or .db3 file")
         try:
             info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
             storage = str(info["storage_identifier"])
@@ -234,7 +276,7 @@ class _OpenBag:
             expected = int(info.get("message_count", 0)) or None
         except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
             raise BagError(f"{path}: cannot open bag: metadata.yaml unusable: {exc}") from exc
-        if storage != "mcap" or mode in ("file", "message"):
+        if storage not in _TOLERANT or mode in ("file", "message"):
             return [], "rosbags", expected
         files = []
         for name in names:
@@ -244,7 +286,7 @@ class _OpenBag:
                 self.damage.append(f"{path}: {name}, listed in metadata.yaml, is missing; skipped")
         if not files:
             raise BagError(f"{path}: cannot open bag: none of its files ({', '.join(names)}) exists")
-        return files, "mcap", expected
+        return files, storage, expected
 
     def _topic_index(self, topic: str, msgtype: str, encoding: str, definition: str) -> int:
         for i, t in enumerate(self.topics):
@@ -255,10 +297,10 @@ class _OpenBag:
         self.topics.append(_Topic(topic, msgtype, encoding, definition, 0))
         return len(self.topics) - 1
 
-    def _open_mcaps(self, files: list[Path]) -> None:
+    def _open_files(self, files: list[Path], kind: type[McapFile | SqliteFile]) -> None:
         for f in files:
             try:
-                m = McapFile(f)
+                m = kind(f)
             except BagError as exc:
                 if len(files) == 1:
                     raise BagError(f"{self.path}: cannot open bag: {exc}") from exc
@@ -269,12 +311,12 @@ class _OpenBag:
                 idx[cid] = self._topic_index(ch.topic, ch.msgtype, ch.schema_encoding, ch.schema_data)
                 self.topics[idx[cid]].count += m.counts.get(cid, 0)
             self.damage += m.damage
-            self._mcaps.append((m, idx))
+            self._files.append((m, idx))
             if m.start_ns is not None and m.end_ns is not None:
                 self.start_ns = m.start_ns if self.start_ns is None else min(self.start_ns, m.start_ns)
                 self.end_ns = m.end_ns if self.end_ns is None else max(self.end_ns, m.end_ns)
-        if not self._mcaps:
-            raise BagError(f"{self.path}: cannot open bag: no readable .mcap file")
+        if not self._files:
+            raise BagError(f"{self.path}: cannot open bag: no readable storage file")
 
     def _open_rosbags(self) -> None:
         try:
@@ -292,7 +334,7 @@ class _OpenBag:
 
     def messages(self, topics: set[int], on_damage: Callable[[str], None]) -> Iterator[tuple[int, int, bytes]]:
         """(topic index, log time ns, raw) of the selected topics, in time order per file."""
-        for m, idx in self._mcaps:
+        for m, idx in self._files:
             chans = [cid for cid, i in idx.items() if i in topics]
             if chans:
                 for t, cid, data in m.messages(chans, on_damage):
@@ -308,9 +350,9 @@ class _OpenBag:
                 on_damage(f"{self.path}: bag damaged after the messages read so far: {exc}")
 
     def close(self) -> None:
-        for m, _ in self._mcaps:
+        for m, _ in self._files:
             m.close()
-        self._mcaps = []
+        self._files = []
         if self._reader is not None:
             self._reader.close()
             self._reader = None

@@ -8,6 +8,8 @@ its own record parser so that damage stays local:
 - with an intact footer and summary, chunks are located through the chunk indexes and
   read one at a time, in time order; a chunk that fails (checksum, decompression, record
   structure) is reported with what it held, and the others are read;
+- a summary that fails its CRC (the footer's summary_crc, when the writer set one) or does
+  not parse is reported and not used: the data section is scanned as for a cut file;
 - without them (a cut file), the data section is scanned record by record up to the cut;
   the chunks complete before it are read and the cut is reported.
 
@@ -174,6 +176,15 @@ class McapFile:
             self.damage.append(f"{self.path}: footer points to a summary at byte {summary_start}, outside the file; "
                                f"scanned the data section instead")
             return False
+        # a flipped byte in the summary would move a chunk index (its chunk then "fails") or
+        # rename a topic (its messages silently go elsewhere): with a summary CRC (BagWriter
+        # writes one; 0 means none) an altered summary is not used, the data section is
+        crc = struct.unpack("<I", tail[25:29])[0]
+        if crc and self._crc_of(summary_start, footer_at + 25) != crc:
+            self.damage.append(f"{self.path}: summary checksum mismatch (summary_crc of the footer, bytes "
+                               f"{summary_start} to {footer_at + 25}): the index was altered; scanned the data "
+                               f"section instead")
+            return False
         chunks: list[_Source] = []
         stats: dict[int, int] | None = None
         index_counts: dict[int, int] = {}
@@ -204,6 +215,15 @@ class McapFile:
         self._sources = sorted(chunks, key=lambda s: (s.start_ns, s.offset))
         self.counts = stats if stats is not None else index_counts
         return True
+
+    def _crc_of(self, start: int, end: int) -> int:
+        """CRC32 of bytes [start, end) of the file, read in pieces (a summary can be megabytes)."""
+        crc, pos = 0, start
+        while pos < end:
+            n = min(end - pos, 2**20)
+            crc = zlib.crc32(self._read_at(pos, n), crc)
+            pos += n
+        return crc
 
     def _add_schema(self, cur: _Cursor) -> None:
         sid = cur.u16()

@@ -57,12 +57,20 @@ def run_recalibrate(args: argparse.Namespace) -> dict[str, Any]:
     from turnout_twin.forecast.history import load_history
     from turnout_twin.forecast.recalibration import recalibrate
     hist = load_history(args.history)
+    # skipped scans and bag damage are not fatal, but never silent
+    for line in hist.rejected:
+        print(f"turnout-twin recalibrate: skipped: {line}", file=sys.stderr)
+    if hist.rejected:
+        print(f"turnout-twin recalibrate: {hist.bad_scans} profile scans refused, {hist.bag_damage} damaged bag "
+              f"parts; {hist.scans_used} scans used", file=sys.stderr)
     name = getattr(args, "turnout", None) or hist.turnout
     if not name:
         raise _cli_error()(f"{args.history}: no turnout: give --turnout or 'turnout:' in history.yaml")
     turnout = load_turnout(name)
     rec = recalibrate(turnout, hist, progress=True, dip_groups=getattr(args, "dip_groups", None))
     out = rec.to_json_dict()
+    out.update(scans_used=hist.scans_used, bad_scans=hist.bad_scans, bag_damage=hist.bag_damage,
+               rejected=list(hist.rejected))
     if not getattr(args, "json", False):
         pars = ", ".join(f"{k} {v['value']:.4g} +- {v['std']:.2g} {v['unit']}" for k, v in rec.parameters.items())
         print(f"{turnout.name}: {pars}; rmse {rec.rmse_m * 1e3:.3f} mm over {rec.observations} observations, "

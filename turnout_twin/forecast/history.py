@@ -8,7 +8,9 @@ A history is a folder::
       crossing.csv      optional: mgt|date, crossing_change_mm (lowering positive)
       *.csv / scans/    optional: CALIPRI exports of wing rail and nose (any file whose
                         first lines carry '# rail:'), grouped into survey series
-      *.mcap, bag dirs  optional: rosbag2 bags with profile/scan messages (same use)
+      *.mcap, bag dirs  optional: rosbag2 bags with profile/scan messages (same use); a scan
+                        that breaks the message contract and a damaged part of a bag are
+                        skipped and counted (History.rejected, bad_scans, bag_damage)
 
 ``history.yaml`` keys: ``traffic`` (required: bundled name or path relative to the
 folder), ``turnout`` (optional; the CLI's --turnout wins), ``start_time`` (ISO 8601,
@@ -34,7 +36,8 @@ import numpy as np
 
 from turnout_twin.config import SIDES, ConfigError, load_traffic
 from turnout_twin.config.schema import load_yaml, mapping, number, string
-from turnout_twin.ingest.calipri import CalipriError, ProfileSection, parse_time_ns, read_calipri_csv
+from turnout_twin.ingest.calipri import (MAX_ABS_COORDINATE_M, CalipriError, ProfileSection, parse_time_ns,
+                                         read_calipri_csv)
 from turnout_twin.ingest.crossing import CROSSING_RAILS, crossing_state
 
 __all__ = ["History", "SettlementObs", "CrossingObs", "load_history", "SERIES_GAP_S"]
@@ -70,6 +73,11 @@ class History:
     settlement: list[SettlementObs] = field(default_factory=list)
     crossing: list[CrossingObs] = field(default_factory=list)
     scans_used: int = 0
+    #: one line per profile/scan message of a bag refused (`bad_scans`) and per damaged
+    #: part of a bag (`bag_damage`), as stiffness.estimate.BagPassages: counted, not fatal
+    rejected: list[str] = field(default_factory=list)
+    bad_scans: int = 0
+    bag_damage: int = 0
 
     @property
     def max_mgt(self) -> float:
@@ -128,7 +136,7 @@ def _number(text: str, where: str) -> float:
     return v
 
 
-def _scan_sections(folder: Path) -> list[ProfileSection]:
+def _scan_sections(folder: Path, history: History) -> list[ProfileSection]:
     out: list[ProfileSection] = []
     for p in sorted(folder.rglob("*.csv")):
         if p.name in ("settlement.csv", "crossing.csv"):
@@ -140,20 +148,49 @@ def _scan_sections(folder: Path) -> list[ProfileSection]:
             out.extend(read_calipri_csv(p))
         except CalipriError as exc:
             raise ConfigError(str(exc)) from None
-    for p in sorted(set(folder.rglob("*.mcap")) | {m.parent for m in folder.rglob("metadata.yaml")}):
-        out.extend(_bag_sections(p))
+    bag_dirs = {m.parent for m in folder.rglob("metadata.yaml")}
+    # a bag directory is read once, as a bag: not again through the .mcap inside it
+    loose = {m for m in folder.rglob("*.mcap") if m.parent not in bag_dirs}
+    for p in sorted(bag_dirs | loose):
+        out.extend(_bag_sections(p, history))
     return [s for s in out if s.rail in CROSSING_RAILS]
 
 
-def _bag_sections(path: Path) -> list[ProfileSection]:
-    from turnout_twin.bags import BagError, read_bag, stamp_ns
+def _bag_sections(path: Path, history: History) -> list[ProfileSection]:
+    """The profile/scan messages of a bag as sections, each checked as the profile node checks
+    them (bags.profile_scan_arrays: rail, finite values, lengths, repeated y) and, as a
+    CALIPRI export, within MAX_ABS_COORDINATE_M of the rail axis (mm sent as m). A bad scan
+    or a damaged part of the bag is counted in `history` and skipped: the other scans of the
+    series still give their survey, and nothing bad is taken.
+
+    Raises:
+        ConfigError: the bag cannot be opened at all.
+    """
+    from turnout_twin.bags import BagError, MessageError, profile_scan_arrays, read_bag, stamp_ns
+
+    def on_error(err: BagError) -> None:
+        history.bag_damage += 1
+        history.rejected.append(str(err))
+
     out = []
     try:
-        for m in read_bag(path, names={"profile/scan"}):
-            msg = m.decode()
-            out.append(ProfileSection(rail=str(msg.rail), position_m=float(msg.position_m),
-                                      time_ns=stamp_ns(msg.header.stamp), y_m=np.asarray(msg.y_m, float),
-                                      z_m=np.asarray(msg.z_m, float), turnout_id=str(msg.header.frame_id)))
+        for m in read_bag(path, names={"profile/scan"}, on_error=on_error):
+            where = f"{path}: {m.topic} @ {m.stamp_ns} ns"
+            try:
+                msg = m.decode()
+                y, z = profile_scan_arrays(msg)
+                for name, v in (("y_m", y), ("z_m", z)):
+                    far = np.abs(v) > MAX_ABS_COORDINATE_M
+                    if far.any():
+                        k = int(np.argmax(far))
+                        raise MessageError(f"ProfileScan.{name}[{k}]: {v[k]:g} m lies more than "
+                                           f"{MAX_ABS_COORDINATE_M:g} m from the rail axis (mm sent as m?)")
+                out.append(ProfileSection(rail=str(msg.rail), position_m=float(msg.position_m),
+                                          time_ns=stamp_ns(msg.header.stamp), y_m=y, z_m=z,
+                                          turnout_id=str(msg.header.frame_id), source=where))
+            except (BagError, ValueError) as exc:  # MessageError is both; bytes that do not decode: BagError
+                history.bad_scans += 1
+                history.rejected.append(f"{where}: {exc}")
     except BagError as exc:
         raise ConfigError(str(exc)) from None
     return out
@@ -216,7 +253,7 @@ def load_history(path: str | os.PathLike[str]) -> History:
             where = f"{cp}: line {line}"
             h.crossing.append(CrossingObs(_mgt_of(h, row, where),
                                           _number(row["crossing_change_mm"], f"{where}: crossing_change_mm") * 1e-3))
-    sections = _scan_sections(folder)
+    sections = _scan_sections(folder, h)
     if sections:
         if h.start_time_ns is None:
             raise ConfigError(f"{meta_path}: scans need start_time (to place them in MGT)")
@@ -232,5 +269,6 @@ def load_history(path: str | os.PathLike[str]) -> History:
                                           reference_mgt=ref_mgt))
         h.scans_used = len(sections)
     if not h.observations:
-        raise ConfigError(f"{folder}: no observations (settlement.csv, crossing.csv or scans)")
+        refused = f"; {len(h.rejected)} rejected: {h.rejected[0]}" if h.rejected else ""
+        raise ConfigError(f"{folder}: no observations (settlement.csv, crossing.csv or scans){refused}")
     return h
