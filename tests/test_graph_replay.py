@@ -150,12 +150,15 @@ def test_composed_graph_in_one_process_gives_the_same_crossing_state(bag, replay
     assert len(read_rrd(tmp_path / "twin.rrd")["scalars"]["trains/speed_kmh"]["values"]) == 3
 
 
+# the recording the killed rerun node was writing has no footer (it never closed): read by a scan
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
 def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
     """The ingest node is SIGKILLed as soon as it has handled a block and restarted (the replayer
-    sends it the sensor blocks again). The stiffness, forecast and profile nodes are SIGKILLed once the calibration is published,
-    before the third passage is fused, and restarted. The stiffness and forecast nodes resume from
-    their state files, the profile node from the scans (transient local) delivered again; no passage
-    is lost or counted twice, and the results equal those of the uninterrupted replay (issue 8)."""
+    sends it the sensor blocks again). The stiffness, forecast, profile and rerun nodes are SIGKILLed
+    once the calibration is published, before the third passage is fused, and restarted. The
+    stiffness and forecast nodes resume from their state files, the profile and rerun nodes from the
+    scans, passages and state (transient local) delivered again; no passage is lost or counted
+    twice, and the results equal those of the uninterrupted replay (issue 8)."""
     from turnout_twin.nodes.app import replay_bag
 
     out, _, _, _ = replayed
@@ -172,10 +175,10 @@ def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
         if "done_before_kill" in killed or r is None or r.published < 1 or r.done >= 3:
             return
         killed["done_before_kill"] = r.done
-        for name in ("stiffness", "forecast", "profile"):
+        for name in ("stiffness", "forecast", "profile", "rerun"):
             graph.procs[name].kill()
             graph.procs[name].wait(10)
-        for name in ("stiffness", "forecast", "profile"):
+        for name in ("stiffness", "forecast", "profile", "rerun"):
             graph.start_node(name)
 
     doc = replay_bag(str(bag), tmp_path, overrides=FAST, hook=chaos)
@@ -190,3 +193,28 @@ def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
     for name in ("stiffness.json", "forecast.json", "crossing.json"):
         assert (tmp_path / name).read_text() == (out / name).read_text(), name
     assert doc["exit_codes"] == {"ingest": 0, "profile": 0, "stiffness": 0, "forecast": 0, "rerun": 0}
+    # the restarted rerun node kept the first recording and started a second one with the same
+    # recording id (the viewer merges them); the second is complete by itself, since passages,
+    # scans and state are transient local, and holds each passage once although ingest sent them twice
+    from turnout_twin.viz import read_rrd
+    first, second = read_rrd(tmp_path / "twin-1.rrd"), read_rrd(tmp_path / "twin.rrd")
+    assert first["recording_id"] == second["recording_id"]
+    assert len(second["scalars"]["trains/speed_kmh"]["values"]) == 3
+    b021 = next(b for b in est["bearers"] if b["id"] == "B021" and b["side"] == "cess")
+    assert second["scalars"]["stiffness/B021-cess"]["values"][-1] == pytest.approx(b021["stiffness_kn_per_mm"],
+                                                                                   abs=1e-3)
+    assert any(p.startswith("profiles/crossing_nose/") for p in second["entity_paths"])
+
+
+def test_a_node_dying_mid_replay_ends_it_naming_the_node_and_its_log(bag, tmp_path):
+    """Not restarted, a dead node must stop the replay at once (not after the stall timeout)."""
+    from turnout_twin.nodes.app import replay_bag
+    from turnout_twin.nodes.graph import GraphError
+
+    def kill_profile(graph, reports):
+        ing = reports.get(("/turnout/ingest", "geophone/raw"))
+        if ing is not None and ing.done >= 1 and graph.procs["profile"].poll() is None:
+            graph.procs["profile"].kill()
+
+    with pytest.raises(GraphError, match=r"node profile exited with code -9 \(log: .*profile\.log\)"):
+        replay_bag(str(bag), tmp_path, overrides=FAST, hook=kill_profile, report=False)

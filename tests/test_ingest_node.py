@@ -73,3 +73,80 @@ def test_blocks_to_passage(ros_context, executor):
     assert np.median(err) < 0.01
     assert node.counters["bad_sensor_block"] == 1
     assert p.passage_id.startswith("uk_56e1_1in13_usp-geophone-")
+
+
+@pytest.mark.parametrize("tail_from", [0, 6])
+def test_a_restarted_ingest_starts_over_at_the_replays_first_block(ros_context, executor, tail_from):
+    """A restarted ingest in a replay first gets the blocks in flight (here from block
+    `tail_from` on, the whole train among them), then the replayer's resend from the bag
+    start. With `replay_first_block_ns` it drops the former and starts its stream at the
+    first block: the same passage (id, displacements) as a node that saw the bag once, and
+    its Progress counts only the resend, which is what the replayer's drain compares with."""
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.ingest.trains import train_layout
+    from turnout_twin.nodes.common import QOS_PASSAGES, QOS_PROGRESS, QOS_SENSOR_REPLAY
+    from turnout_twin.nodes.convert import passage_arrays, to_time
+    from turnout_twin.nodes.ingest_node import IngestNode
+    from turnout_twin_msgs.msg import Passage, Progress, SensorBlock
+
+    t = load_turnout("uk_56e1_1in13_usp")
+    tr = load_traffic("uk_mixed")
+    chans = list(t.channels)
+    x_of = {c.id: float(t.bearer_x_m[c.bearer_index]) for c in chans}
+    raw, _, _ = boef_passage(train_layout(tr.trains[0].consist, tr.vehicles), chans, x_of, speed=23.4, seed=3)
+    rng = np.random.default_rng(1)
+    stream = np.hstack([rng.normal(0, 2e-5, (len(chans), int(10 * FS))), raw,
+                        rng.normal(0, 2e-5, (len(chans), int(8 * FS)))])
+    t0, n = 1_750_000_000 * 10**9, int(0.5 * FS)
+    blocks = []
+    for k in range(0, stream.shape[1] - n, n):
+        msg = SensorBlock(sensor_kind="geophone", channel_ids=[c.id for c in chans], sample_rate_hz=FS,
+                          samples_per_channel=n)
+        msg.header.stamp = to_time(t0 + int(k / FS * 1e9))
+        msg.header.frame_id = t.name
+        msg.data = stream[:, k:k + n].astype(np.float32).ravel().tolist()
+        blocks.append(msg)
+
+    probe = Node("probe", namespace="/turnout", context=ros_context)
+    executor.add_node(probe)
+    pub = probe.create_publisher(SensorBlock, "geophone/raw", QOS_SENSOR_REPLAY)
+    progress: list[Progress] = []
+    probe.create_subscription(Progress, "progress", progress.append, QOS_PROGRESS)
+
+    def run(sequence, first_ns):
+        got: list[Passage] = []
+        sub = probe.create_subscription(Passage, "passages", got.append, QOS_PASSAGES)
+        node = IngestNode(context=ros_context, parameter_overrides=[
+            Parameter("sensor_qos", value="replay"), Parameter("replay_first_block_ns", value=[first_ns, 0])])
+        executor.add_node(node)
+        assert spin_until(executor, lambda: pub.get_subscription_count() == 1, 10)
+        for msg in sequence:
+            pub.publish(msg)
+            executor.spin_once(timeout_sec=0)
+        assert spin_until(executor, lambda: node.counters["blocks_received"] + node.counters["blocks_before_replay_start"]
+                          == len(sequence), 30)
+        node.flush()
+        assert spin_until(executor, lambda: len(got) == node.counters["passages_published"] >= 1, 10)
+        counters = dict(node.counters)
+        inc, seq = node._incarnation, node._seq
+        assert spin_until(executor, lambda: any(r.incarnation == inc and r.seq == seq for r in progress), 10)
+        executor.remove_node(node)
+        node.destroy_node()
+        probe.destroy_subscription(sub)
+        last = [r for r in progress if r.incarnation == inc and r.input_topic == "geophone/raw"][-1]
+        return got, counters, last
+
+    once, _, _ = run(blocks, t0)
+    again, counters, report = run(blocks[tail_from:] + blocks, t0)
+    assert len(once) == 1
+    for p in again:  # never a passage of a stream started mid-bag
+        assert p.passage_id == once[0].passage_id
+        np.testing.assert_array_equal(passage_arrays(p)["displacement_m"], passage_arrays(once[0])["displacement_m"])
+    if tail_from == 0:  # the first block came twice: the stream started over at its second arrival
+        assert counters["stream_restarts"] == 1 and counters.get("blocks_before_replay_start", 0) == 0
+        assert len(again) == 2  # the same passage twice (downstream is idempotent by id)
+    else:
+        assert counters["blocks_before_replay_start"] == len(blocks) - tail_from and len(again) == 1
+    assert report.received == report.done == len(blocks) and report.pending == 0

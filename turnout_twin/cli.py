@@ -86,7 +86,8 @@ def _estimate_stiffness(args: argparse.Namespace) -> Any:
     from turnout_twin.stiffness.calibrate import CalibrationSettings
     from turnout_twin.stiffness.estimate import estimate_stiffness
 
-    turnout = load_turnout(args.turnout or _turnout_of_bag(args.bag))
+    from turnout_twin.bags import turnout_of_bag
+    turnout = load_turnout(args.turnout or turnout_of_bag(args.bag))
     vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
     settings = CalibrationSettings(dynamic=not args.static)
     try:
@@ -100,21 +101,6 @@ def _estimate_stiffness(args: argparse.Namespace) -> Any:
               f"{out['mean_abs_displacement_error_pct']:.2f} % mean error; void suspected: {flagged or 'none'}",
               file=sys.stderr)
     return out
-
-
-def _turnout_of_bag(bag: str) -> str:
-    """The turnout a bag was recorded on: its truth.json or the frame_id of its first sensor block."""
-    import json as _json
-    from pathlib import Path
-
-    from turnout_twin.bags import read_bag
-
-    truth = Path(bag) / "truth.json"
-    if truth.is_file():
-        return _json.loads(truth.read_text())["turnout"]
-    for m in read_bag(bag, names={"geophone/raw", "accelerometer/raw"}):
-        return m.decode().header.frame_id
-    raise CliError(f"{bag}: no sensor data to tell the turnout from; pass --turnout")
 
 
 def _validate_config(args: argparse.Namespace) -> Any:

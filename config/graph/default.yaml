@@ -12,6 +12,10 @@
     sensor_qos: live                  # live: best effort (drivers); replay: reliable (set by `replay`)
     highpass_hz: 0.5                  # displacement drift high-pass, Hz (seed 004 used 1.5; see README)
     detection_threshold: 6.0          # train present when frame RMS > this x quiet RMS, -
+    geophone_max_abs_m_per_s: 1.0     # a block beyond this |velocity| is refused (mm/s sent as m/s), m/s
+    accelerometer_max_abs_m_per_s2: 2000.0  # a block beyond this |acceleration| is refused, m/s^2
+    max_nonfinite_fraction: 0.5       # a block with more NaN/inf than this fraction is refused, -
+    replay_first_block_ns: [0, 0]     # set by `replay`: stamps of the bag's first geophone/accelerometer block, ns
 
 /**/profile:
   ros__parameters:
@@ -44,3 +48,4 @@
     rrd_path: ""                      # write the recording to this .rrd file; empty: none
     serve: false                      # stream to a rerun viewer over gRPC bound to 127.0.0.1
     serve_port: 9876                  # TCP port of that server (loopback only)
+    recording_id: ""                  # rerun recording id; empty: derived from turnout + rrd_path (a restart continues it)

@@ -458,3 +458,19 @@ def bag_summary(path: str | Path, *, verify: bool = False) -> dict[str, Any]:
                 "topics": topics, "damage": damage}
     finally:
         bag.close()
+
+
+def turnout_of_bag(path: str | Path) -> str:
+    """The turnout a bag was recorded on: its truth.json, else the frame_id of its first sensor block.
+
+    Raises:
+        BagError: neither is there (the caller must be told the turnout).
+    """
+    import json
+
+    truth = Path(path) / "truth.json"
+    if truth.is_file():
+        return json.loads(truth.read_text())["turnout"]
+    for m in read_bag(path, names={"geophone/raw", "accelerometer/raw"}):
+        return m.decode().header.frame_id
+    raise BagError(f"{path}: no sensor data to tell the turnout from; pass --turnout")

@@ -33,16 +33,16 @@ from rclpy.node import Node
 from turnout_twin_msgs.msg import CrossingGeometry, Forecast, StiffnessEstimate
 from turnout_twin_msgs.msg import Passage as PassageMsg
 
+from turnout_twin.bags import turnout_of_bag
 from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.interfaces import CROSSING_GEOMETRY, DIAGNOSTICS, FORECAST, PASSAGES, STIFFNESS
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
 from turnout_twin.nodes.convert import crossing_json, forecast_json, stiffness_json
 from turnout_twin.nodes.graph import GraphError, GraphProcesses, GraphSpec, run_composed, run_processes
-from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, replay
+from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, first_block_stamps, replay
 from turnout_twin.persist import atomic_write_json
 
 DEMO_BAG = "bags/demo_uk_site"
-OUTPUT_FILES = ("twin.rrd", "forecast.json", "stiffness.json", "crossing.json", "replay.json", "report.html")
 
 
 class Collector(Node):
@@ -79,11 +79,6 @@ def write_json(path: Path, doc: Any) -> None:
     atomic_write_json(path, doc, indent=1)
 
 
-def turnout_of_bag(bag: str) -> str:
-    from turnout_twin.cli import _turnout_of_bag
-    return _turnout_of_bag(bag)
-
-
 def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, params: str = "default",
                rate: float | None = None, composed: bool = False, view: bool = False,
                overrides: dict[str, object] | None = None, title: str | None = None,
@@ -113,7 +108,9 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
                              "rrd_path": str(rrd), "serve": bool(view), "state_dir": str(state_dir),
                              # replay: the final forecast must use the final state, whatever the timing
                              "rerun_change": 0.0, "run_on_start": False,
-                             "wait_for_stiffness": True}
+                             "wait_for_stiffness": True,
+                             # a restarted ingest recognises the resend from the bag start by these
+                             "replay_first_block_ns": first_block_stamps(bag)}
     ov.update(overrides or {})
     spec = GraphSpec(params=params, overrides=ov, **({"nodes": tuple(nodes)} if nodes else {}))
     expected = [spec.fqn(n) for n in spec.nodes]
@@ -137,6 +134,11 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
         collector = Collector(namespace=spec.namespace, context=context)
         if hook is not None:
             node.create_timer(0.05, lambda: hook(graph, node.reports))
+        if graph is not None:
+            # a node that dies mid-replay ends the replay at once, naming it and its log (a
+            # GraphError raised in this timer leaves executor.spin_once); otherwise the replayer
+            # would wait on its last report until the stall timeout
+            node.create_timer(0.5, graph.check)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         executor.add_node(collector)

@@ -126,10 +126,19 @@ class TwinNode(Node):
             self._flow[topic] = {"received": 0, "done": 0, "last_in": 0, "output": output_topic}
             self._publish_progress(topic)
 
-    def flow_received(self, topic: str) -> None:
+    def flow_reset(self, topic: str) -> None:
+        """Forget what was received on `topic` (a consumer that starts its input over)."""
+        with self._flow_lock:
+            self._flow[topic].update(received=0, done=0, last_in=0)
+            self._publish_progress(topic)
+
+    def flow_received(self, topic: str, *, report: bool = False) -> None:
+        """Count an input. Only a consumer that queues (report=True) says so at once: for one that
+        handles it in the callback, the flow_done report follows immediately (half the reports)."""
         with self._flow_lock:
             self._flow[topic]["received"] += 1
-            self._publish_progress(topic)
+            if report:
+                self._publish_progress(topic)
 
     def flow_done(self, topic: str, stamp_ns: int, n: int = 1, *, upto: int | None = None) -> None:
         """`n` more inputs of `topic` handled (or all up to `upto` received), newest stamped `stamp_ns`."""

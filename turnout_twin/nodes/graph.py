@@ -85,7 +85,7 @@ class GraphSpec:
 
 
 class GraphProcesses:
-    """The graph as one child process per node. Use as a context manager; stop() is idempotent."""
+    """The graph as one child process per node; stop() is idempotent."""
 
     def __init__(self, spec: GraphSpec, *, log_dir: Path | None = None, env_extra: dict[str, str] | None = None):
         self.spec = spec
@@ -133,10 +133,6 @@ class GraphProcesses:
             if p.poll() is not None:
                 raise GraphError(f"node {name} exited with code {p.returncode} (log: {self.log_of(name)})")
 
-    def stop_node(self, name: str, timeout_s: float = 15.0) -> int | None:
-        """SIGINT, then SIGTERM, then SIGKILL. Returns the exit code."""
-        return self._stop([name], timeout_s)[name]
-
     def stop(self, timeout_s: float = 15.0) -> dict[str, int | None]:
         """Stop every node (all signalled at once, so this takes one timeout, not one per node)."""
         codes = self._stop(list(self.procs), timeout_s)
@@ -163,13 +159,6 @@ class GraphProcesses:
                 except subprocess.TimeoutExpired:
                     pass
         return {n: p.poll() for n, p in procs.items()}
-
-    def __enter__(self) -> GraphProcesses:
-        self.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
 
 
 def run_processes(spec: GraphSpec) -> int:

@@ -16,7 +16,7 @@ from turnout_twin_msgs.msg import SensorBlock
 from turnout_twin.bags.messages import MessageError, sensor_block_array, stamp_ns
 from turnout_twin.config import bundled_names, load_turnout, load_vehicle
 from turnout_twin.ingest.passage import PassageError, PassageParams, analyse_passage
-from turnout_twin.ingest.stream import DetectorParams, SensorStream, StreamError
+from turnout_twin.ingest.stream import DetectorParams, SensorStream, SignalLimits, StreamError
 from turnout_twin.interfaces import ACCELEROMETER_RAW, GEOPHONE_RAW, PASSAGES, REPLAY_FLUSH
 from turnout_twin.nodes.common import QOS_PASSAGES, TwinNode, run_node, sensor_qos
 from turnout_twin.nodes.convert import passage_msg
@@ -36,13 +36,37 @@ class IngestNode(TwinNode):
         threshold = self.param("detection_threshold", DetectorParams.threshold,
                                "train present when frame RMS exceeds this multiple of the quiet RMS, -",
                                min_value=1.5, max_value=100.0)
+        lim = SignalLimits()
+        geo_max = self.param("geophone_max_abs_m_per_s", lim.geophone_max_abs_m_per_s,
+                             "a geophone block beyond this |velocity| is refused (wrong units, broken sensor), m/s",
+                             min_value=1e-3, max_value=100.0)
+        acc_max = self.param("accelerometer_max_abs_m_per_s2", lim.accelerometer_max_abs_m_per_s2,
+                             "an accelerometer block beyond this |acceleration| is refused, m/s^2",
+                             min_value=1.0, max_value=1e5)
+        nonfinite = self.param("max_nonfinite_fraction", lim.max_nonfinite_fraction,
+                               "a block with more NaN/inf samples than this fraction is refused (NaN storm), -",
+                               min_value=0.0, max_value=1.0)
+        first = self.param("replay_first_block_ns", [0, 0],
+                           "replay only (set by `replay`): header stamps of the bag's first geophone and "
+                           "accelerometer block, ns (0: none). That block (re)starts its stream and blocks "
+                           "before it are dropped, so a restarted node builds its state from the replayer's "
+                           "resend from the bag start, not from the blocks in flight when it came up")
+        if len(first) != 2:
+            raise ValueError(f"parameter replay_first_block_ns: expected [geophone, accelerometer], got {first}")
         self.turnout = load_turnout(turnout)
         self.catalogue = {name: load_vehicle(name) for name in vehicles}
         self.channels = {c.id: c for c in self.turnout.channels}
         self.x_of = {c.id: float(self.turnout.bearer_x_m[c.bearer_index]) for c in self.turnout.channels}
         self.params = PassageParams(highpass_hz=highpass)
         dparams = DetectorParams(threshold=threshold)
-        self.streams = {"geophone": SensorStream("geophone", dparams), "accelerometer": SensorStream("accelerometer", dparams)}
+        limits = SignalLimits(geophone_max_abs_m_per_s=geo_max, accelerometer_max_abs_m_per_s2=acc_max,
+                              max_nonfinite_fraction=nonfinite)
+        self._new_stream = lambda kind: SensorStream(kind, dparams, limits)
+        self.streams = {kind: self._new_stream(kind) for kind in ("geophone", "accelerometer")}
+        resync = qos_mode == "replay"
+        self.first_block_ns = {kind: int(f) for kind, f in zip(("geophone", "accelerometer"), first)
+                               if resync and int(f) > 0}
+        self.started = {kind: kind not in self.first_block_ns for kind in self.streams}
         self.pub = self.create_publisher(PassageMsg, PASSAGES, QOS_PASSAGES)
         qos = sensor_qos(qos_mode)
         self.topic_of = {"geophone": GEOPHONE_RAW, "accelerometer": ACCELEROMETER_RAW}
@@ -54,7 +78,19 @@ class IngestNode(TwinNode):
 
     def on_block(self, msg: SensorBlock, topic_kind: str) -> None:
         topic = self.topic_of[topic_kind]
+        if self.first_block_ns.get(topic_kind) == stamp_ns(msg.header.stamp):
+            # the bag's first block: (re)start this stream. Received before it (a restarted node
+            # gets the blocks in flight, then the resend from the start): forgotten, counts too
+            self.streams[topic_kind] = self._new_stream(topic_kind)
+            if self.started[topic_kind]:
+                self.count("stream_restarts")
+            self.started[topic_kind] = True
+            self.flow_reset(topic)
         self.flow_received(topic)
+        if not self.started[topic_kind]:
+            self.count("blocks_before_replay_start")
+            self.flow_done(topic, stamp_ns(msg.header.stamp))
+            return
         try:
             self._on_block(msg, topic_kind)
         finally:

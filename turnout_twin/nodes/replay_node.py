@@ -39,6 +39,27 @@ RESENT_ON_RESTART = ("geophone/raw", "accelerometer/raw")
 TOPIC_WINDOW = {"profile/scan": 8}
 
 
+def first_block_stamps(bag: str | Path) -> list[int]:
+    """Header stamps (ns) of the first geophone and accelerometer block the replay sends (0: none).
+
+    The ingest node's `replay_first_block_ns`: a restarted ingest recognises the replayer's
+    resend from the start by it. A first block that does not decode gives 0 (no resync for it).
+    """
+    out = []
+    for name in RESENT_ON_RESTART:
+        stamp = 0
+        for m in read_bag(bag, names={name}, on_error=lambda e: None):
+            if m.msgtype != TOPIC_TYPES[name]:
+                continue  # not sent (the replay skips a foreign type)
+            try:
+                stamp = stamp_ns_of(m.decode().header.stamp)
+            except Exception:  # noqa: BLE001 - undecodable: the ingest rejects it anyway
+                stamp = 0
+            break
+        out.append(stamp)
+    return out
+
+
 class ReplayError(RuntimeError):
     """The replay cannot go on (graph not there, timeout); the message says what is missing."""
 

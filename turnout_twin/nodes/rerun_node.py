@@ -8,6 +8,7 @@ is flushed and closed when the node is destroyed (SIGINT/SIGTERM).
 from __future__ import annotations
 
 import sys
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,12 @@ def keep_previous(path: Path) -> Path | None:
     return dest
 
 
+def recording_id_of(turnout: str, rrd_path: str) -> str:
+    """A stable recording id: the viewer merges files with the same id into one recording."""
+    where = str(Path(rrd_path).resolve()) if rrd_path else ""
+    return str(uuid.uuid5(uuid.NAMESPACE_URL, f"turnout-twin:{turnout}:{where}"))
+
+
 class RerunNode(TwinNode):
     def __init__(self, **kwargs) -> None:
         super().__init__("rerun", **kwargs)
@@ -48,7 +55,11 @@ class RerunNode(TwinNode):
             kept = keep_previous(Path(rrd))
             if kept is not None:  # a restart: the earlier recording is kept, not overwritten
                 self.get_logger().warning(f"{rrd} exists: kept as {kept}")
-        self.rec = TwinRecording(self.turnout, rrd_path=rrd or None, serve_port=port if serve else None)
+        rec_id = self.param("recording_id", "", "rerun recording id; empty: derived from the turnout and rrd_path, "
+                            "so a restarted node continues the same recording (open both files together)")
+        self.rec = TwinRecording(self.turnout, recording_id=rec_id or recording_id_of(turnout, rrd),
+                                 rrd_path=rrd or None, serve_port=port if serve else None)
+        self.passages_logged: set[str] = set()
         if serve:
             self.get_logger().info(f"rerun viewer: rerun --connect {self.rec.uri}")
         self.rec.log_layout()
@@ -73,10 +84,14 @@ class RerunNode(TwinNode):
             self.flow_done(topic, stamp_ns(msg.header.stamp))
 
     def on_passage(self, msg: PassageMsg) -> None:
+        if msg.passage_id in self.passages_logged:  # idempotent by id: a restarted ingest sends it again
+            self.count("passages_duplicate")
+            return
         a = passage_arrays(msg)
         self.rec.log_passage(stamp_ns(msg.header.stamp), msg.passage_id, float(msg.speed_m_per_s),
                              list(msg.channel_ids), a["channel_x_m"], list(msg.channel_status), a["displacement_m"],
                              a["axle_loads_n"])
+        self.passages_logged.add(msg.passage_id)
 
     def on_stiffness(self, msg: StiffnessEstimate) -> None:
         f = lambda name, dt=float: np.asarray(getattr(msg, name), dtype=dt)  # noqa: E731

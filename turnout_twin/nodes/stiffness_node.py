@@ -78,7 +78,7 @@ class StiffnessNode(TwinNode):
 
     def on_passage(self, msg: PassageMsg) -> None:
         self.count("passages_received")
-        self.flow_received(PASSAGES)
+        self.flow_received(PASSAGES, report=True)  # queued for the worker: show it pending
         try:
             p = passage_data(msg)
         except ValueError as exc:
@@ -128,8 +128,7 @@ class StiffnessNode(TwinNode):
         self.get_logger().info(f"fused {len(batch)} passage(s), newest {batch[-1].passage_id}, in "
                                f"{time.monotonic() - t0:.2f} s")
         self.last = (batch[-1].passage_id, batch[-1].time_ns)
-        self._save()
-        self._publish()
+        self._publish()  # the state is saved once the passage is handled (_work)
 
     def _publish(self) -> None:
         self.pub.publish(self.estimate_msg(*self.last))
