@@ -23,5 +23,9 @@ MAX_STREAM_CHANNELS = MAX_CHANNELS_PER_BLOCK
 #: points of one profile section (ProfileScan y_m/z_m, a CALIPRI section): the bundled
 #: sample export and the campaign generator have about 60 per section
 MAX_PROFILE_POINTS = 20_000
+#: largest |y| or |z| of a profile point, m: a rail head is about 0.07 m wide and a crossing
+#: nose with its wing rails about 0.2 m, so a point farther out means the wrong units (mm
+#: values sent or declared as m) or a corrupt export
+MAX_PROFILE_COORDINATE_M = 0.5
 #: one MCAP chunk, uncompressed bytes (rosbag2 writes 768 KiB, rosbags 1 MiB)
 MAX_CHUNK_BYTES = 256 * 2**20

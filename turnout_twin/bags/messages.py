@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 
 from turnout_twin.bags.errors import BagError
-from turnout_twin.bags.limits import (MAX_BLOCK_VALUES, MAX_CHANNELS_PER_BLOCK, MAX_PROFILE_POINTS,
-                                      MAX_SAMPLE_RATE_HZ, MAX_SAMPLES_PER_BLOCK)
+from turnout_twin.bags.limits import (MAX_BLOCK_VALUES, MAX_CHANNELS_PER_BLOCK, MAX_PROFILE_COORDINATE_M,
+                                      MAX_PROFILE_POINTS, MAX_SAMPLE_RATE_HZ, MAX_SAMPLES_PER_BLOCK)
 from turnout_twin.bags.typestore import msg_class
 from turnout_twin.interfaces import MSG_PACKAGE, RAIL_NAMES, SENSOR_KINDS
 
@@ -126,9 +126,15 @@ def check_profile_fields(rail: str, position_m: float, y: np.ndarray, z: np.ndar
         raise MessageError(f"ProfileScan.y_m: {len(y)} points exceed the limit of {MAX_PROFILE_POINTS} "
                            f"(MAX_PROFILE_POINTS)")
     for name, v in (("y_m", y), ("z_m", z)):
-        if isinstance(v, np.ndarray) and v.dtype.kind == "f" and not np.all(np.isfinite(v)):
-            bad = int(np.argmax(~np.isfinite(v)))
-            raise MessageError(f"ProfileScan.{name}[{bad}]: expected a finite number, got {v[bad]}")
+        if isinstance(v, np.ndarray) and v.dtype.kind == "f":
+            if not np.all(np.isfinite(v)):
+                bad = int(np.argmax(~np.isfinite(v)))
+                raise MessageError(f"ProfileScan.{name}[{bad}]: expected a finite number, got {v[bad]}")
+            far = np.abs(v) > MAX_PROFILE_COORDINATE_M
+            if far.any():
+                k = int(np.argmax(far))
+                raise MessageError(f"ProfileScan.{name}[{k}]: {v[k]:g} m lies more than {MAX_PROFILE_COORDINATE_M:g} m "
+                                   f"from the rail axis (mm sent as m?)")
 
 
 def profile_scan_arrays(msg: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -36,7 +36,7 @@ import numpy as np
 
 from turnout_twin.config import SIDES, ConfigError, load_traffic
 from turnout_twin.config.schema import load_yaml, mapping, number, string
-from turnout_twin.ingest.calipri import (MAX_ABS_COORDINATE_M, CalipriError, ProfileSection, parse_time_ns,
+from turnout_twin.ingest.calipri import (CalipriError, ProfileSection, parse_time_ns,
                                          read_calipri_csv)
 from turnout_twin.ingest.crossing import CROSSING_RAILS, crossing_state
 
@@ -158,15 +158,15 @@ def _scan_sections(folder: Path, history: History) -> list[ProfileSection]:
 
 def _bag_sections(path: Path, history: History) -> list[ProfileSection]:
     """The profile/scan messages of a bag as sections, each checked as the profile node checks
-    them (bags.profile_scan_arrays: rail, finite values, lengths, repeated y) and, as a
-    CALIPRI export, within MAX_ABS_COORDINATE_M of the rail axis (mm sent as m). A bad scan
+    them (bags.profile_scan_arrays: rail, finite values, lengths, repeated y, points within
+    MAX_PROFILE_COORDINATE_M of the rail axis, as for a CALIPRI export). A bad scan
     or a damaged part of the bag is counted in `history` and skipped: the other scans of the
     series still give their survey, and nothing bad is taken.
 
     Raises:
         ConfigError: the bag cannot be opened at all.
     """
-    from turnout_twin.bags import BagError, MessageError, profile_scan_arrays, read_bag, stamp_ns
+    from turnout_twin.bags import BagError, profile_scan_arrays, read_bag, stamp_ns
 
     def on_error(err: BagError) -> None:
         history.bag_damage += 1
@@ -179,12 +179,6 @@ def _bag_sections(path: Path, history: History) -> list[ProfileSection]:
             try:
                 msg = m.decode()
                 y, z = profile_scan_arrays(msg)
-                for name, v in (("y_m", y), ("z_m", z)):
-                    far = np.abs(v) > MAX_ABS_COORDINATE_M
-                    if far.any():
-                        k = int(np.argmax(far))
-                        raise MessageError(f"ProfileScan.{name}[{k}]: {v[k]:g} m lies more than "
-                                           f"{MAX_ABS_COORDINATE_M:g} m from the rail axis (mm sent as m?)")
                 out.append(ProfileSection(rail=str(msg.rail), position_m=float(msg.position_m),
                                           time_ns=stamp_ns(msg.header.stamp), y_m=y, z_m=z,
                                           turnout_id=str(msg.header.frame_id), source=where))

@@ -30,16 +30,14 @@ from pathlib import Path
 
 import numpy as np
 
-from turnout_twin.bags.limits import MAX_PROFILE_POINTS
+from turnout_twin.bags.limits import MAX_PROFILE_COORDINATE_M, MAX_PROFILE_POINTS
 from turnout_twin.interfaces import RAIL_NAMES
 
 REQUIRED_KEYS = ("rail", "position_m", "measured_at")
 UNITS = {"mm": 1e-3, "m": 1.0}
 MAX_POINTS = MAX_PROFILE_POINTS
-#: largest |y| or |z| of a profile point, m: a rail head is about 0.07 m wide and a crossing
-#: nose with its wing rails about 0.2 m, so a point farther out means the wrong `# units:`
-#: (mm values declared as m) or a corrupt export
-MAX_ABS_COORDINATE_M = 0.5
+#: largest |y| or |z| of a profile point, m (bags.limits: the same limit as for ProfileScan)
+MAX_ABS_COORDINATE_M = MAX_PROFILE_COORDINATE_M
 
 
 class CalipriError(ValueError):

@@ -5,7 +5,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from turnout_twin_msgs.msg import CrossingGeometry, ProfileScan
 
-from turnout_twin.bags.messages import check_profile_fields, stamp_ns
+from turnout_twin.bags.messages import profile_scan_arrays, stamp_ns
 from turnout_twin.ingest.calipri import ProfileSection
 from turnout_twin.ingest.crossing import CrossingState
 from turnout_twin.ingest.passage import Passage
@@ -17,16 +17,9 @@ def to_time(ns: int) -> Time:
 
 
 def profile_section(msg: ProfileScan) -> ProfileSection:
-    """ProfileScan -> ProfileSection. Raises MessageError/ValueError naming the bad field."""
-    y = np.frombuffer(msg.y_m, dtype=np.float32).astype(float) if not isinstance(msg.y_m, np.ndarray) else msg.y_m.astype(float)
-    z = np.frombuffer(msg.z_m, dtype=np.float32).astype(float) if not isinstance(msg.z_m, np.ndarray) else msg.z_m.astype(float)
-    check_profile_fields(msg.rail, float(msg.position_m), y, z)
-    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(z))):
-        raise ValueError(f"ProfileScan {msg.rail}@{msg.position_m} m: NaN/inf in y_m or z_m")
-    order = np.argsort(y, kind="stable")
-    y, z = y[order], z[order]
-    if np.any(np.diff(y) <= 0):
-        raise ValueError(f"ProfileScan {msg.rail}@{msg.position_m} m: repeated y values")
+    """ProfileScan -> ProfileSection (bags.profile_scan_arrays checks it). Raises MessageError
+    (a ValueError) naming the bad field."""
+    y, z = profile_scan_arrays(msg)
     return ProfileSection(rail=msg.rail, position_m=float(msg.position_m), time_ns=stamp_ns(msg.header.stamp),
                           y_m=y, z_m=z, turnout_id=msg.header.frame_id)
 

@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
@@ -125,15 +126,37 @@ class ReplayNode(TwinNode):
         self.create_subscription(Progress, PROGRESS, self.on_progress, QOS_PROGRESS)
         self.clock_pub = self.create_publisher(Clock, CLOCK, 10)
         self.pubs = {}
+        #: readers ever matched per raw topic (the writer's matched status, cumulative)
+        self.readers_matched = {name: 0 for name in RAW_TOPICS}
+        #: every (node, incarnation) that reported on a topic: each has one reader of it
+        self.consumer_incarnations: dict[str, set[tuple[str, str]]] = {}
         for name in RAW_TOPICS:
             qos = QOS_SCANS if name == "profile/scan" else QOS_SENSOR_REPLAY
-            self.pubs[name] = self.create_publisher(_msg_type(TOPIC_TYPES[name]), name, qos)
+            events = PublisherEventCallbacks(matched=lambda info, n=name: self._on_matched(n, info))
+            self.pubs[name] = self.create_publisher(_msg_type(TOPIC_TYPES[name]), name, qos, event_callbacks=events)
         self.flush_client = self.create_client(Trigger, REPLAY_FLUSH)
         self.restarted: set[tuple[str, str]] = set()
         self._incarnations: dict[str, list[str]] = {}
-        self._seq: dict[tuple[str, str], int] = {}
+        self._report_seq: dict[tuple[str, str], int] = {}
+
+    def _on_matched(self, topic: str, info) -> None:
+        self.readers_matched[topic] = max(self.readers_matched[topic], int(info.total_count))
+
+    def readers_ready(self, topics: Iterable[str] = RAW_TOPICS) -> bool:
+        """Every consumer process that reported on `topics` has its reader matched to our writer.
+
+        A process reports before it subscribes, and a killed consumer's reader stays matched
+        until its lease runs out, so the current subscription count cannot tell whether a
+        restarted consumer listens yet; the cumulative match count against the processes seen can.
+        """
+        return all(self.readers_matched[t] >= len(self.consumer_incarnations.get(t, ())) for t in topics)
+
+    def readers_note(self) -> str:
+        return ", ".join(f"{t}: {self.readers_matched[t]} of {len(self.consumer_incarnations.get(t, ()))} matched"
+                         for t in RAW_TOPICS)
 
     def on_progress(self, msg: Progress) -> None:
+        self.consumer_incarnations.setdefault(msg.input_topic, set()).add((msg.node, msg.incarnation))
         known = self._incarnations.setdefault(msg.node, [])
         if msg.incarnation not in known:
             known.append(msg.incarnation)
@@ -141,13 +164,13 @@ class ReplayNode(TwinNode):
                 self.restarted.update((n, t) for n, t in self.reports if n == msg.node)
                 self.restarted.add((msg.node, msg.input_topic))
                 for key in [k for k in self.reports if k[0] == msg.node]:
-                    del self.reports[key], self._seq[key]
+                    del self.reports[key], self._report_seq[key]
         if msg.incarnation != known[-1]:
             return  # a late report of a dead process
         key = (msg.node, msg.input_topic)
-        if msg.seq <= self._seq.get(key, 0):
+        if msg.seq <= self._report_seq.get(key, 0):
             return  # DDS delivered an older report after a newer one
-        self._seq[key] = int(msg.seq)
+        self._report_seq[key] = int(msg.seq)
         self.reports[key] = ProgressRecord(
             msg.node, msg.input_topic, int(msg.received), int(msg.done), int(msg.pending),
             stamp_ns_of(msg.last_input_stamp), msg.output_topic, int(msg.published), stamp_ns_of(msg.last_output_stamp))
@@ -191,13 +214,8 @@ def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, 
                           f"no progress report from {', '.join(missing_nodes(node.reports, expected))}")
     # every consumer's reader matched to our writers before the first message: nothing then
     # depends on DDS delivering history to a late-joining reader
-    def matched() -> bool:
-        return all(node.pubs[t].get_subscription_count() >= len({r.node for r in node.reports.values()
-                                                                  if r.input_topic == t}) for t in RAW_TOPICS)
-
-    if not _spin_until(executor, matched, startup_timeout_s):
-        raise ReplayError(f"consumers did not match within {startup_timeout_s:.0f} s: "
-                          + ", ".join(f"{t}: {node.pubs[t].get_subscription_count()} matched" for t in RAW_TOPICS))
+    if not _spin_until(executor, node.readers_ready, startup_timeout_s):
+        raise ReplayError(f"consumers did not match within {startup_timeout_s:.0f} s: {node.readers_note()}")
     from turnout_twin.bags import bag_summary
     info = bag_summary(bag)
     total = sum(v["count"] for v in info["topics"].values())
@@ -237,31 +255,44 @@ def replay(node: ReplayNode, executor: SingleThreadedExecutor, bag: str | Path, 
         """A consumer of volatile raw topics restarted: send it those topics again from the start.
 
         Its outputs are then produced again, identically (deterministic), and the consumers
-        downstream skip what they already had (passages are idempotent by id).
+        downstream skip what they already had (passages are idempotent by id). A restart during
+        a resend starts that resend over (never left half done).
         """
-        while node.restarted:
+        todo: set[str] = set()
+        while node.restarted or todo:
             who, node.restarted = set(node.restarted), set()
-            topics = sorted({t for _, t in who if t in RESENT_ON_RESTART and high[t]})
-            summary.restarts += sorted({n for n, _ in who})
-            print(f"replay: {', '.join(sorted({n for n, _ in who}))} restarted; sending "
-                  f"{', '.join(topics) or 'nothing'} again from the start", file=sys.stderr, flush=True)
-            if not topics:
+            if who:
+                names = sorted({n for n, _ in who})
+                summary.restarts += names
+                new = sorted({t for _, t in who if t in RESENT_ON_RESTART and high[t]})
+                print(f"replay: {', '.join(names)} restarted; sending {', '.join(new) or 'nothing'} again from "
+                      "the start", file=sys.stderr, flush=True)
+                todo.update(new)
+            if not todo:
                 continue
-            _spin_until(executor, matched, startup_timeout_s)
+            topics = sorted(todo)
+            # the restarted consumer's reader must be there before the resend (volatile topics)
+            if not _spin_until(executor, lambda: node.readers_ready(topics) or bool(node.restarted), startup_timeout_s):
+                raise ReplayError(f"restarted consumer did not match within {startup_timeout_s:.0f} s: "
+                                  f"{node.readers_note()}")
+            if node.restarted:
+                continue
             for t in topics:
                 sent[t] = 0
             for m2 in read_bag(bag, names=set(topics), on_error=lambda e: None):
-                if node.restarted:
-                    break  # restarted again: start over
+                if node.restarted or all(sent[t] >= high[t] for t in topics):
+                    break
                 if m2.name not in topics or m2.msgtype != TOPIC_TYPES[m2.name] or sent[m2.name] >= high[m2.name]:
-                    if all(sent[t] >= high[t] for t in topics):
-                        break
                     continue
                 while in_flight(node.reports, sent) >= node.window and not node.restarted:
                     _wait_flow(node, executor, sent, stall_timeout_s, lambda: None)
+                if node.restarted:
+                    break
                 node.pubs[m2.name].publish(m2.raw)
                 sent[m2.name] += 1
                 summary.resent += 1
+            if not node.restarted:  # gone through (not interrupted by another restart)
+                todo.clear()
 
     for m in read_bag(bag, on_error=errors):
         count += 1
