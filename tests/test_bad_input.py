@@ -395,16 +395,19 @@ def test_cli_fails_with_one_line(args, text, capsys, monkeypatch):
 
 
 # --- the MCAP reader under any cut and any flipped byte ------------------------------------------------
-def _small_bag(path: Path) -> list[tuple[int, bytes]]:
+def _small_bag(path: Path, *, blocks: int = 12, samples: int = 10, seed: int = 1,
+               **writer: object) -> list[tuple[int, bytes]]:
+    """A few 3-channel geophone blocks (MCAP in small uncompressed chunks unless `writer` says
+    otherwise); returns (stamp, raw) of each as read back."""
     from turnout_twin.bags import BagWriter, sensor_block
 
-    rng = np.random.default_rng(1)
-    with BagWriter(path, chunk_bytes=600, compress=False) as w:
-        for k in range(12):
+    rng = np.random.default_rng(seed)
+    with BagWriter(path, **(writer or {"chunk_bytes": 600, "compress": False})) as w:
+        for k in range(blocks):
             t = 1_773_468_000_000_000_000 + k * 20_000_000
             w.write("geophone/raw", sensor_block(stamp_ns=t, turnout_id=TURNOUT.name, sensor_kind="geophone",
                                                  channel_ids=IDS[:3], sample_rate_hz=500.0,
-                                                 data=rng.normal(0, 1e-5, (3, 10))), t)
+                                                 data=rng.normal(0, 1e-5, (3, samples))), t)
     return [(m.stamp_ns, m.raw) for m in read_bag(path)]
 
 
@@ -463,16 +466,7 @@ def test_an_unopenable_bag_is_one_clear_error(name, capsys, monkeypatch):
 
 
 def _small_sqlite_bag(path: Path) -> list[tuple[int, bytes]]:
-    from turnout_twin.bags import BagWriter, sensor_block
-
-    rng = np.random.default_rng(2)
-    with BagWriter(path, storage="sqlite3") as w:
-        for k in range(30):
-            t = 1_773_468_000_000_000_000 + k * 20_000_000
-            w.write("geophone/raw", sensor_block(stamp_ns=t, turnout_id=TURNOUT.name, sensor_kind="geophone",
-                                                 channel_ids=IDS[:3], sample_rate_hz=500.0,
-                                                 data=rng.normal(0, 1e-5, (3, 40))), t)
-    return [(m.stamp_ns, m.raw) for m in read_bag(path)]
+    return _small_bag(path, blocks=30, samples=40, seed=2, storage="sqlite3")
 
 
 def test_sqlite_flipped_bytes_are_found_or_harmless(tmp_path):

@@ -11,13 +11,29 @@ pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
 FS = 500.0
 
 
+def _geophone_blocks(stream: np.ndarray, turnout, t0: int, n: int) -> list:
+    """`stream` (channels x samples at FS) cut into SensorBlocks of `n` samples from stamp t0."""
+    from turnout_twin.nodes.convert import to_time
+    from turnout_twin_msgs.msg import SensorBlock
+
+    out = []
+    for k in range(0, stream.shape[1] - n, n):
+        msg = SensorBlock(sensor_kind="geophone", channel_ids=[c.id for c in turnout.channels], sample_rate_hz=FS,
+                          samples_per_channel=n)
+        msg.header.stamp = to_time(t0 + int(k / FS * 1e9))
+        msg.header.frame_id = turnout.name
+        msg.data = stream[:, k:k + n].astype(np.float32).ravel().tolist()
+        out.append(msg)
+    return out
+
+
 def test_blocks_to_passage(ros_context, executor):
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from turnout_twin.config import load_traffic, load_turnout
     from turnout_twin.ingest.trains import train_layout
     from turnout_twin.nodes.common import QOS_PASSAGES, QOS_SENSOR_REPLAY
-    from turnout_twin.nodes.convert import passage_arrays, to_time
+    from turnout_twin.nodes.convert import passage_arrays
     from turnout_twin.nodes.ingest_node import IngestNode
     from turnout_twin_msgs.msg import Passage, SensorBlock
 
@@ -43,15 +59,10 @@ def test_blocks_to_passage(ros_context, executor):
     t0 = 1_750_000_000 * 10**9
     n = int(0.5 * FS)
     sent = 0
-    for k in range(0, stream.shape[1] - n, n):
-        msg = SensorBlock(sensor_kind="geophone", channel_ids=[c.id for c in chans], sample_rate_hz=FS,
-                          samples_per_channel=n)
-        msg.header.stamp = to_time(t0 + int(k / FS * 1e9))
-        msg.header.frame_id = t.name
-        msg.data = stream[:, k:k + n].astype(np.float32).ravel().tolist()
+    for i, msg in enumerate(_geophone_blocks(stream, t, t0, n)):
         pub.publish(msg)
         sent += 1
-        if k == 10 * n:  # a broken block: wrong length
+        if i == 10:  # a broken block: wrong length
             bad = SensorBlock(sensor_kind="geophone", channel_ids=["B001-cess"], sample_rate_hz=FS, samples_per_channel=9)
             bad.data = [0.0] * 4
             pub.publish(bad)
@@ -87,7 +98,7 @@ def test_a_restarted_ingest_starts_over_at_the_replays_first_block(ros_context, 
     from turnout_twin.config import load_traffic, load_turnout
     from turnout_twin.ingest.trains import train_layout
     from turnout_twin.nodes.common import QOS_PASSAGES, QOS_PROGRESS, QOS_SENSOR_REPLAY
-    from turnout_twin.nodes.convert import passage_arrays, to_time
+    from turnout_twin.nodes.convert import passage_arrays
     from turnout_twin.nodes.ingest_node import IngestNode
     from turnout_twin_msgs.msg import Passage, Progress, SensorBlock
 
@@ -100,14 +111,7 @@ def test_a_restarted_ingest_starts_over_at_the_replays_first_block(ros_context, 
     stream = np.hstack([rng.normal(0, 2e-5, (len(chans), int(10 * FS))), raw,
                         rng.normal(0, 2e-5, (len(chans), int(8 * FS)))])
     t0, n = 1_750_000_000 * 10**9, int(0.5 * FS)
-    blocks = []
-    for k in range(0, stream.shape[1] - n, n):
-        msg = SensorBlock(sensor_kind="geophone", channel_ids=[c.id for c in chans], sample_rate_hz=FS,
-                          samples_per_channel=n)
-        msg.header.stamp = to_time(t0 + int(k / FS * 1e9))
-        msg.header.frame_id = t.name
-        msg.data = stream[:, k:k + n].astype(np.float32).ravel().tolist()
-        blocks.append(msg)
+    blocks = _geophone_blocks(stream, t, t0, n)
 
     probe = Node("probe", namespace="/turnout", context=ros_context)
     executor.add_node(probe)
