@@ -66,6 +66,9 @@ def put(w: BagWriter, k: int, msg, topic: str = "geophone/raw") -> None:
 
 
 def writer(out: Path, name: str, **kw) -> BagWriter:
+    # the corpus folders are this script's own (committed without the twin's output marker, which
+    # BagWriter(overwrite=True) asks for before it removes anything)
+    shutil.rmtree(out / name, ignore_errors=True)
     return BagWriter(out / name, overwrite=True, compress=kw.pop("compress", True), **kw)
 
 

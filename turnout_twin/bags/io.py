@@ -11,7 +11,6 @@ itself), file-compressed bags through rosbags; every damage is reported through
 """
 from __future__ import annotations
 
-import shutil
 import struct
 import zlib
 from collections.abc import Callable, Iterable, Iterator
@@ -21,7 +20,7 @@ from typing import Any
 
 import yaml
 from rosbags.interfaces import MessageDefinitionFormat
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
@@ -29,6 +28,7 @@ from turnout_twin.bags.errors import BagError
 from turnout_twin.bags.mcap import McapFile
 from turnout_twin.bags.sqlite import CRC_TABLE, SqliteFile, message_crc
 from turnout_twin.bags.typestore import bag_typestore, typestore
+from turnout_twin.outputs import OutputError, remove_own_folder, write_marker
 from turnout_twin.interfaces import DEFAULT_NAMESPACE, TOPIC_TYPES, full_topic, relative_topic
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
@@ -37,6 +37,8 @@ _TOLERANT = {"mcap": McapFile, "sqlite3": SqliteFile}
 #: rosbags' own chunk size (an MCAP chunk is closed once its records pass it), bytes
 DEFAULT_CHUNK_BYTES = 2**20
 _NO_HASH = "RIHS01_" + "0" * 64
+#: the kind in the marker of a bag folder the twin wrote (turnout_twin.outputs)
+BAG_MARKER_KIND = "bag"
 
 
 @dataclass(frozen=True)
@@ -126,14 +128,16 @@ class BagWriter:
         path: bag directory to create.
         storage: "mcap" (default) or "sqlite3".
         namespace: prefix of contract topic names.
-        overwrite: replace an existing bag directory.
+        overwrite: replace an existing bag directory, if it is one the twin wrote (its
+            `.turnout-twin` marker, turnout_twin.outputs) or empty; anything else is refused.
         compress: zstd compression inside the storage (MCAP chunks); every rosbag2/MCAP
-            reader decodes it.
+            reader decodes it. No effect on sqlite3 (rosbag2 has no storage-side compression there).
         chunk_bytes: close an MCAP chunk once it holds this many bytes (default 1 MiB);
             smaller chunks lose less when a recording is cut or a chunk damaged.
 
     Raises:
-        BagError: unknown storage, path exists and overwrite is False.
+        BagError: unknown storage, path exists and overwrite is False, or path is not a
+            bag the twin wrote (nothing is removed then).
     """
 
     def __init__(self, path: str | Path, *, storage: str = "mcap", namespace: str = DEFAULT_NAMESPACE,
@@ -141,17 +145,27 @@ class BagWriter:
         if storage not in STORAGES:
             raise BagError(f"unknown bag storage {storage!r}; expected one of {sorted(STORAGES)}")
         self.path = Path(path)
-        if self.path.exists():
+        if self.path.exists() or self.path.is_symlink():
             if not overwrite:
-                raise BagError(f"{self.path}: exists (pass overwrite=True to replace it)")
-            shutil.rmtree(self.path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+                raise BagError(f"{self.path}: exists (overwrite replaces a bag the twin wrote, nothing else)")
+            try:
+                remove_own_folder(self.path, BAG_MARKER_KIND)
+            except OutputError as exc:
+                raise BagError(str(exc)) from None
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise BagError(f"{self.path.parent}: cannot create the bag's folder: {exc.strerror or exc}") from None
         self.namespace = namespace
         self._store = typestore()
         self._writer = _Writer(self.path, version=9, storage_plugin=STORAGES[storage])
-        if compress:
+        if compress and storage == "mcap":  # sqlite3 has no storage-side compression (rosbags refuses it)
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        self._writer.open()
+        try:
+            self._writer.open()
+        except (OSError, WriterError) as exc:
+            raise BagError(f"{self.path}: cannot create the bag: {getattr(exc, 'strerror', None) or exc}") from None
+        write_marker(self.path, BAG_MARKER_KIND)  # so a later overwrite knows the folder is the twin's
         if chunk_bytes is not None and isinstance(self._writer.storage, _CheckedMcapWriter):
             self._writer.storage.chunk_bytes = max(1, int(chunk_bytes))
         self._conns: dict[tuple[str, str], Any] = {}

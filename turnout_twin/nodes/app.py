@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 import threading
 import time
@@ -40,9 +39,12 @@ from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
 from turnout_twin.nodes.convert import crossing_json, forecast_json, stiffness_json
 from turnout_twin.nodes.graph import GraphError, GraphProcesses, GraphSpec, run_composed, run_processes
 from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, first_block_stamps, replay
+from turnout_twin.outputs import OutputError, claim_dir
 from turnout_twin.persist import atomic_write_json
 
 DEMO_BAG = "bags/demo_uk_site"
+#: the marker kind of a replay/demo output folder (turnout_twin.outputs)
+OUTPUT_KIND = "replay"
 
 
 class Collector(Node):
@@ -93,17 +95,19 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
     newest Progress reports (fault injection in tests: kill and restart nodes).
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     if not Path(bag).exists():
         from turnout_twin.bags import BagError
         raise BagError(f"{bag}: no such bag")
+    if out.resolve() == Path(bag).resolve() or Path(bag).resolve() in out.resolve().parents:
+        raise OutputError(f"{out}: inside the bag {bag}; choose an output folder outside it")
     turnout = turnout or turnout_of_bag(bag)
+    # a new or empty folder, or one of an earlier replay: its results (and state) are removed, so
+    # nothing of that run is left beside the new one; anything else is refused untouched
+    stale = claim_dir(out, OUTPUT_KIND, what="replay output folder")
+    if stale:
+        print(f"replay: removed {len(stale)} file(s) of an earlier replay in {out}", file=sys.stderr, flush=True)
     rrd = confined(out, "twin.rrd")
-    if rrd.exists():
-        rrd.unlink()
     state_dir = confined(out, "state")
-    if state_dir.is_dir():
-        shutil.rmtree(state_dir)
     ov: dict[str, object] = {"use_sim_time": True, "sensor_qos": "replay", "turnout": turnout,
                              "rrd_path": str(rrd), "serve": bool(view), "state_dir": str(state_dir),
                              # replay: the final forecast must use the final state, whatever the timing
@@ -283,7 +287,9 @@ def cli_run(args: argparse.Namespace) -> Any:
     if args.turnout:
         ov["turnout"] = args.turnout
     if args.rrd:
-        ov["rrd_path"] = str(Path(args.rrd).resolve())
+        from turnout_twin.outputs import new_file
+        # a new file only: an existing file, folder or device is refused, never moved aside
+        ov["rrd_path"] = str(new_file(Path(args.rrd).absolute(), what="recording"))
     if args.view:
         ov["serve"] = True
     spec = GraphSpec(params=args.params, namespace=args.namespace, overrides=ov)

@@ -21,18 +21,32 @@ from turnout_twin.config import load_turnout
 from turnout_twin.interfaces import CROSSING_GEOMETRY, FORECAST, PASSAGES, PROFILE_SCAN, STIFFNESS
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_SCANS, QOS_STATE, TwinNode, run_node
 from turnout_twin.nodes.convert import passage_arrays, profile_section
+from turnout_twin.outputs import marker_kind
 from turnout_twin.viz.recording import TwinRecording
 
 
-def keep_previous(path: Path) -> Path | None:
-    """Move an existing recording to `<stem>-<n><suffix>` (the first free n); returns where it went."""
-    if not path.exists():
-        return None
+def _free_name(path: Path) -> Path:
     n = 1
-    while (dest := path.with_name(f"{path.stem}-{n}{path.suffix}")).exists():
+    while (dest := path.with_name(f"{path.stem}-{n}{path.suffix}")).exists() or dest.is_symlink():
         n += 1
-    path.rename(dest)
     return dest
+
+
+def keep_previous(path: Path) -> tuple[Path, Path | None]:
+    """Where to write a recording meant for `path` and where an earlier one there went.
+
+    In an output folder of the twin (its marker, turnout_twin.outputs) the earlier recording is
+    its own (a restart): moved to `<stem>-<n><suffix>` (the first free n) and `path` reused.
+    Anywhere else nothing existing is renamed or overwritten: the recording goes to the first
+    free `<stem>-<n><suffix>` instead. Returns (path to write, where the earlier one went).
+    """
+    if not (path.exists() or path.is_symlink()):
+        return path, None
+    if marker_kind(path.parent) is not None and path.is_file() and not path.is_symlink():
+        dest = _free_name(path)
+        path.rename(dest)
+        return path, dest
+    return _free_name(path), None
 
 
 def recording_id_of(turnout: str, rrd_path: str) -> str:
@@ -45,19 +59,22 @@ class RerunNode(TwinNode):
     def __init__(self, **kwargs) -> None:
         super().__init__("rerun", **kwargs)
         turnout = self.param("turnout", "uk_56e1_1in13_usp", "turnout config (config/turnouts): the plan drawn")
-        rrd = self.param("rrd_path", "", "write the recording to this .rrd file (empty: none)")
+        rrd = rrd_param = self.param("rrd_path", "", "write the recording to this .rrd file (empty: none)")
         serve = self.param("serve", False, "stream to a rerun viewer over gRPC bound to 127.0.0.1")
         port = self.param("serve_port", 9876, "TCP port of the viewer stream (loopback only)", min_value=1024,
                           max_value=65535)
         self.turnout = load_turnout(turnout)
         if rrd:
             Path(rrd).parent.mkdir(parents=True, exist_ok=True)
-            kept = keep_previous(Path(rrd))
+            target, kept = keep_previous(Path(rrd))
             if kept is not None:  # a restart: the earlier recording is kept, not overwritten
                 self.get_logger().warning(f"{rrd} exists: kept as {kept}")
+            elif str(target) != rrd:
+                self.get_logger().warning(f"{rrd} exists and is not the twin's: recording to {target} instead")
+            rrd = str(target)
         rec_id = self.param("recording_id", "", "rerun recording id; empty: derived from the turnout and rrd_path, "
                             "so a restarted node continues the same recording (open both files together)")
-        self.rec = TwinRecording(self.turnout, recording_id=rec_id or recording_id_of(turnout, rrd),
+        self.rec = TwinRecording(self.turnout, recording_id=rec_id or recording_id_of(turnout, rrd_param),
                                  rrd_path=rrd or None, serve_port=port if serve else None)
         self.passages_logged: set[str] = set()
         if serve:

@@ -1,0 +1,183 @@
+"""Safe with the user's files, bounded on any input, no silent wrong answers (issue 14).
+
+Output paths are new or the twin's own (a marker): anything else is refused with one line and
+left untouched. The process-tree checks (kill of a replay, two replays at once, a full disk) are
+in tests/test_safety_graph.py (marked ros).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from turnout_twin.outputs import MARKER, OutputError, claim_dir, marker_kind, new_file, remove_own_folder
+
+CLI = [str(Path(sys.executable).with_name("turnout-twin"))]
+
+
+def run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(CLI + list(args), capture_output=True, text=True, timeout=timeout)
+
+
+def one_line_error(res: subprocess.CompletedProcess, *needles: str) -> str:
+    """The CLI failed with exactly one line on stderr (no traceback) containing every needle."""
+    assert res.returncode != 0, res.stdout
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, res.stderr
+    assert "Traceback" not in res.stderr
+    for n in needles:
+        assert n in lines[0], lines[0]
+    return lines[0]
+
+
+def tree(p: Path) -> dict[str, bytes]:
+    return {str(f.relative_to(p)): f.read_bytes() for f in sorted(p.rglob("*")) if f.is_file()}
+
+
+# --- never touch what is not yours ---------------------------------------------------------------
+def test_a_new_output_folder_is_created_and_marked(tmp_path):
+    out = tmp_path / "a" / "b"
+    assert claim_dir(out, "replay") == []
+    assert marker_kind(out) == "replay"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert claim_dir(empty, "replay") == [] and marker_kind(empty) == "replay"
+
+
+def test_a_folder_that_is_not_the_twins_is_refused_untouched(tmp_path):
+    user = tmp_path / "mine"
+    (user / "sub").mkdir(parents=True)
+    (user / "thesis.tex").write_text("years of work")
+    (user / "sub" / "forecast.json").write_text("{}")
+    before = tree(user)
+    with pytest.raises(OutputError, match="not an output of turnout-twin"):
+        claim_dir(user, "replay")
+    assert tree(user) == before and not (user / MARKER).exists()
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(OutputError, match="not a folder"):
+        claim_dir(f, "replay")
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "x.mcap").write_text("")
+    claim_dir_kind = bag / MARKER
+    claim_dir_kind.write_text(json.dumps({"turnout_twin": "bag", "version": 1}))
+    with pytest.raises(OutputError, match="turnout-twin bag folder"):
+        claim_dir(bag, "replay")
+    assert (bag / "x.mcap").exists()
+
+
+def test_stale_results_of_an_earlier_replay_are_removed_and_nothing_else(tmp_path):
+    out = tmp_path / "out"
+    claim_dir(out, "replay")
+    for name in ("twin.rrd", "twin-1.rrd", "forecast.json", "stiffness.json", "crossing.json", "replay.json",
+                 "report.html", "logs/ingest.log", "state/stiffness_x.json", "notes.txt", "logs/mine.txt"):
+        (out / name).parent.mkdir(exist_ok=True)
+        (out / name).write_text("old")
+    removed = claim_dir(out, "replay")
+    assert "forecast.json" in removed and "state/stiffness_x.json" in removed and "twin-1.rrd" in removed
+    assert sorted(tree(out)) == sorted([MARKER, "notes.txt", "logs/mine.txt"])
+    assert not (out / "state").exists()  # emptied, so removed; logs/ keeps the user's file
+
+
+def test_a_marker_that_is_not_one_does_not_count(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "data.csv").write_text("1,2")
+    for text in ("", "{not json", json.dumps({"turnout_twin": "replay", "version": 99}), "x" * 10_000):
+        (out / MARKER).write_text(text)
+        assert marker_kind(out) is None
+        with pytest.raises(OutputError):
+            claim_dir(out, "replay")
+    assert (out / "data.csv").read_text() == "1,2"
+
+
+def test_a_new_file_must_not_exist(tmp_path):
+    assert new_file(tmp_path / "d" / "x.rrd") == tmp_path / "d" / "x.rrd"
+    (tmp_path / "x.rrd").write_text("keep")
+    for p in (tmp_path / "x.rrd", tmp_path, Path("/dev/full")):
+        with pytest.raises(OutputError, match="exists"):
+            new_file(p)
+    assert (tmp_path / "x.rrd").read_text() == "keep"
+
+
+def test_run_rrd_on_an_existing_path_is_refused_and_nothing_moves(tmp_path):
+    d = tmp_path / "dir"
+    d.mkdir()
+    (d / "keep").write_text("x")
+    f = tmp_path / "old.rrd"
+    f.write_bytes(b"RRF2 user recording")
+    for target in (d, f, Path("/dev/full")):
+        one_line_error(run("run", "--rrd", str(target)), str(target), "exists")
+    assert (d / "keep").read_text() == "x" and f.read_bytes() == b"RRF2 user recording"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dir", "old.rrd"]  # no dir-1, no old-1.rrd
+    assert os.path.exists("/dev/full") and not os.path.isfile("/dev/full")
+
+
+def test_the_rerun_node_never_renames_outside_a_twin_folder(tmp_path):
+    from turnout_twin.nodes.rerun_node import keep_previous
+
+    user = tmp_path / "user"
+    user.mkdir()
+    (user / "twin.rrd").write_text("theirs")
+    target, kept = keep_previous(user / "twin.rrd")
+    assert kept is None and target == user / "twin-1.rrd" and (user / "twin.rrd").read_text() == "theirs"
+    own = tmp_path / "own"
+    claim_dir(own, "replay")
+    (own / "twin.rrd").write_text("first incarnation")
+    target, kept = keep_previous(own / "twin.rrd")  # a restarted rerun node in a replay's folder
+    assert target == own / "twin.rrd" and kept == own / "twin-1.rrd" and kept.read_text() == "first incarnation"
+
+
+def test_overwrite_removes_only_a_bag_the_twin_wrote(tmp_path):
+    from turnout_twin.bags import BagError, BagWriter
+
+    user = tmp_path / "photos"
+    user.mkdir()
+    (user / "img.jpg").write_bytes(b"\xff\xd8")
+    with pytest.raises(BagError, match="not a bag written by turnout-twin"):
+        BagWriter(user, overwrite=True)
+    assert (user / "img.jpg").read_bytes() == b"\xff\xd8"
+    bag = tmp_path / "bag"
+    BagWriter(bag).close()
+    assert marker_kind(bag) == "bag"
+    (bag / "truth.json").write_text("{}")
+    BagWriter(bag, overwrite=True).close()  # the twin's own bag: replaced as a whole
+    assert not (bag / "truth.json").exists() and marker_kind(bag) == "bag"
+    with pytest.raises(OutputError):
+        remove_own_folder(user, "bag")
+
+
+def test_make_campaign_overwrite_of_a_foreign_folder_is_one_line(tmp_path):
+    user = tmp_path / "user"
+    user.mkdir()
+    (user / "precious").write_text("x")
+    one_line_error(run("make-campaign", "--turnout", "uk_56e1_1in13_usp", "--out", str(user), "--overwrite",
+                       "--trains", "1", "--hours", "0.1"), str(user), "not a bag written by turnout-twin")
+    assert sorted(p.name for p in user.iterdir()) == ["precious"]
+
+
+def test_make_campaign_sqlite3_works_and_reads_back(tmp_path):
+    res = run("make-campaign", "--turnout", "uk_56e1_1in13_usp", "--out", str(tmp_path / "b"), "--trains", "1",
+              "--hours", "0.1", "--storage", "sqlite3", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["passages"] == 1
+    info = json.loads(run("bag-info", str(tmp_path / "b"), "--json").stdout)
+    assert info["topics"]["/turnout/geophone/raw"]["count"] > 0 and info["damage"] == []
+    assert (tmp_path / "b" / "b.db3").is_file()
+
+
+def test_replay_into_a_foreign_folder_is_refused_before_the_graph_starts(tmp_path):
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "truth.json").write_text(json.dumps({"turnout": "uk_56e1_1in13_usp"}))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("x")
+    one_line_error(run("replay", str(bag), "--out", str(out)), str(out), "not an output of turnout-twin")
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    one_line_error(run("replay", str(bag), "--out", str(bag / "inside")), "inside the bag")
