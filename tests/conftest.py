@@ -20,7 +20,8 @@ def _claim_test_domain(first: int = 60, last: int = 99) -> int:
     import tempfile
 
     for dom in range(first, last + 1):
-        f = open(os.path.join(tempfile.gettempdir(), f"turnout-twin-test-domain-{dom}.lock"), "w")  # noqa: SIM115
+        # the lock file of turnout_twin.rosenv.claim_domain: replays and live runs never take a test domain
+        f = open(os.path.join(tempfile.gettempdir(), f"turnout-twin-domain-{dom}.lock"), "w")  # noqa: SIM115
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

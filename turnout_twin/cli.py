@@ -21,6 +21,18 @@ class CliError(Exception):
     """A user-facing failure: printed as one line, exit code 1."""
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM or SIGHUP: unwinds like Ctrl-C, so every `finally` (stopping the graph) runs."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_interrupted(signum: int, _frame: Any) -> None:
+    raise Interrupted(signum)
+
+
 def _lazy(module: str, func: str) -> Handler:
     """A handler imported on use, so `--help` stays fast and light."""
     def run(args: argparse.Namespace) -> Any:
@@ -241,12 +253,24 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from turnout_twin.bags import BagError
     from turnout_twin.config.errors import ConfigError
+    import signal
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _raise_interrupted)
     try:
         result = args.handler(args)
     except (CliError, ConfigError, BagError, OSError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"turnout-twin {args.command}: error: {msg}", file=sys.stderr)
         return EXIT_ERROR
+    except KeyboardInterrupt as exc:
+        # Ctrl-C, SIGTERM (timeout, systemd) or SIGHUP: what was started has been stopped by now
+        signum = getattr(exc, "signum", signal.SIGINT)
+        # a second signal during the last clean-up must not print a traceback either
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, signal.SIG_IGN)
+        print(f"turnout-twin {args.command}: interrupted ({signal.Signals(signum).name}); stopped, "
+              "no result written", file=sys.stderr)
+        return 128 + int(signum)
     if result is not None:
         if getattr(args, "json", False):
             json.dump(result, sys.stdout, allow_nan=False)

@@ -41,6 +41,7 @@ from turnout_twin.nodes.graph import GraphError, GraphProcesses, GraphSpec, run_
 from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, first_block_stamps, replay
 from turnout_twin.outputs import OutputError, claim_dir
 from turnout_twin.persist import atomic_write_json
+from turnout_twin.rosenv import RosEnvError, claim_domain
 
 DEMO_BAG = "bags/demo_uk_site"
 #: the marker kind of a replay/demo output folder (turnout_twin.outputs)
@@ -122,18 +123,23 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
     graph = None
     stop_composed = threading.Event()
     composed_thread = None
-    if composed:
-        composed_thread = threading.Thread(target=run_composed, args=(spec,), kwargs={"stop": stop_composed},
-                                           name="composed-graph", daemon=True)
-        composed_thread.start()
-    else:
-        graph = GraphProcesses(spec, log_dir=confined(out, "logs"))
-        graph.start()
+    # a DDS domain of its own for the whole run: two replays at once never meet (each would take
+    # the other's nodes for its own); the nodes inherit the lock, so it is free only once all are gone
+    claim = claim_domain()
     context = rclpy.Context()
-    rclpy.init(context=context, args=["--ros-args", "-p", "use_sim_time:=false"])
     node = collector = None
     doc: dict[str, Any] = {}
     try:
+        if composed:
+            composed_thread = threading.Thread(target=run_composed, args=(spec,),
+                                               kwargs={"stop": stop_composed, "domain_id": claim.domain_id},
+                                               name="composed-graph", daemon=True)
+            composed_thread.start()
+        else:
+            graph = GraphProcesses(spec, log_dir=confined(out, "logs"),
+                                   env_extra={"ROS_DOMAIN_ID": str(claim.domain_id)}, keep_fds=(claim.fd,))
+            graph.start()
+        rclpy.init(context=context, args=["--ros-args", "-p", "use_sim_time:=false"], domain_id=claim.domain_id)
         node = ReplayNode(namespace=spec.namespace, context=context)
         collector = Collector(namespace=spec.namespace, context=context)
         if hook is not None:
@@ -143,6 +149,11 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
             # GraphError raised in this timer leaves executor.spin_once); otherwise the replayer
             # would wait on its last report until the stall timeout
             node.create_timer(0.5, graph.check)
+        else:
+            def composed_alive() -> None:
+                if not composed_thread.is_alive():
+                    raise GraphError("the composed graph stopped (a node failed: see the messages above)")
+            node.create_timer(0.5, composed_alive)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         executor.add_node(collector)
@@ -154,7 +165,7 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
             raise
         _spin_for_state(executor, node, collector)
         doc = summary.to_json_dict()
-        doc.update(turnout=turnout, params=str(spec.params_path), composed=composed,
+        doc.update(turnout=turnout, params=str(spec.params_path), composed=composed, domain_id=claim.domain_id,
                    passages=len(collector.passage_ids), passages_unique=len(set(collector.passage_ids)),
                    received={f"{r.node} {r.input_topic}": r.received for r in node.reports.values()},
                    diagnostics=collector.diagnostics)
@@ -169,6 +180,7 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
         if composed_thread is not None:
             stop_composed.set()
             composed_thread.join(30)
+        claim.release()
     files = _write_outputs(out, state, doc, bag=bag, turnout=turnout, report=report,
                            title=title or f"turnout-twin replay of {bag}")
     doc["wall_time_total_s"] = round(time.monotonic() - t0, 2)
@@ -250,7 +262,7 @@ def _user_errors(handler):
         from turnout_twin.cli import CliError
         try:
             return handler(args)
-        except (ReplayError, GraphError, ValueError) as exc:
+        except (ReplayError, GraphError, RosEnvError, ValueError) as exc:
             raise CliError(str(exc)) from exc
     return run
 

@@ -9,8 +9,10 @@ import math
 import os
 import signal
 import socket
+import sys
 import threading
 import time
+import traceback
 from collections import Counter
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -27,6 +29,7 @@ from turnout_twin_msgs.msg import Progress
 
 from turnout_twin.interfaces import DEFAULT_NAMESPACE, DIAGNOSTICS, PROGRESS
 from turnout_twin.nodes.convert import to_time
+from turnout_twin.rosenv import die_with_parent
 
 #: state topics (stiffness, crossing/geometry, forecast): a late subscriber gets the latest
 QOS_STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -119,6 +122,41 @@ class TwinNode(Node):
     def set_status(self, level: bytes, message: str) -> None:
         self._status = (level, message)
 
+    # workers ---------------------------------------------------------------------------------
+    def start_worker(self, target: Callable[[], Any], name: str) -> threading.Thread:
+        """Run `target` in a daemon thread; if it ever raises, the node is dead (worker_died).
+
+        A node whose worker is gone would still answer on its topics and never do its work
+        (the replay would wait on it for ever), so it ends instead, with one line naming the cause.
+        """
+        def run() -> None:
+            try:
+                target()
+            except BaseException as exc:  # noqa: BLE001 - whatever killed the worker kills the node
+                self.worker_died(name, exc)
+
+        t = threading.Thread(target=run, name=name, daemon=True)
+        t.start()
+        return t
+
+    worker_failure: str = ""
+
+    def worker_died(self, name: str, exc: BaseException) -> None:
+        """Report a dead worker and end the node: its own process exits (code EXIT_WORKER_DIED); in a
+        composed graph the shared context is shut down, which stops the whole graph."""
+        cause = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+        self.worker_failure = f"worker thread {name} died: {cause}"
+        try:
+            self.set_status(DiagnosticStatus.ERROR, self.worker_failure)
+            self.publish_diagnostics()
+        except Exception:  # noqa: BLE001 - the report is best effort, the exit is not
+            pass
+        _print_safely(traceback.format_exc())
+        _print_safely(f"error: {self.get_name()}: {self.worker_failure}")
+        if _STANDALONE:
+            os._exit(EXIT_WORKER_DIED)
+        self.context.try_shutdown()
+
     # flow control (turnout_twin.flow) -------------------------------------------------------
     def flow_input(self, topic: str, output_topic: str = "") -> None:
         """Declare an input topic whose handling is reported on `progress`."""
@@ -204,12 +242,31 @@ class TwinNode(Node):
             return False
 
 
+#: exit code of a node whose worker thread died (TwinNode.worker_died)
+EXIT_WORKER_DIED = 3
+#: exit code of a node that failed on something else than a bad parameter
+EXIT_FAILED = 4
+_STANDALONE = False  # True in a node's own process (run_node): a dead worker ends the process
+
+
+def _print_safely(text: str) -> None:
+    """To stderr (the node's log); on a full disk even that fails, and must not hide the exit."""
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Standard main: init, spin until SIGINT/SIGTERM, destroy, shut down. Returns the exit code.
 
     `kill -USR1 PID` prints every thread's stack to stderr (the node's log): how to see
-    where a node that has stopped answering is stuck.
+    where a node that has stopped answering is stuck. Started by a graph runner, the node
+    ends with it, whatever kills the runner (rosenv.die_with_parent).
     """
+    global _STANDALONE
+    _STANDALONE = True
+    die_with_parent()
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     node = None
@@ -225,8 +282,12 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
             raise
         # shut down while a callback was publishing: a clean stop
     except ValueError as exc:  # bad parameter: one clear line, non-zero exit
-        print(f"error: {exc}", flush=True)
+        _print_safely(f"error: {exc}")
         return 2
+    except Exception as exc:  # noqa: BLE001 - e.g. a full disk in a callback: the trace to the log, one line
+        _print_safely(traceback.format_exc())
+        _print_safely(f"error: {type(exc).__name__}: {exc}".splitlines()[0][:300])
+        return EXIT_FAILED
     finally:
         # a second Ctrl-C (or the launcher's repeat) must not interrupt the clean-up half-way
         signal.signal(signal.SIGINT, signal.SIG_IGN)

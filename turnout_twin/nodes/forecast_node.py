@@ -64,8 +64,7 @@ class ForecastNode(TwinNode):
         self.mgt = 0.0
         self.crossing_change_m = 0.0
         self._restore()
-        self._worker = threading.Thread(target=self._work, name="forecast-worker", daemon=True)
-        self._worker.start()
+        self._worker = self.start_worker(self._work, "forecast-worker")
         if run_on_start:
             self.request()
 

@@ -7,6 +7,8 @@ child process gets the loopback-only DDS environment (turnout_twin.rosenv).
 """
 from __future__ import annotations
 
+import os
+import re
 import signal
 import subprocess
 import sys
@@ -18,7 +20,7 @@ from typing import IO
 
 from turnout_twin.config.paths import config_path
 from turnout_twin.interfaces import DEFAULT_NAMESPACE
-from turnout_twin.rosenv import child_environ
+from turnout_twin.rosenv import PARENT_PID_VAR, child_environ, claim_domain
 
 #: node name -> module with main() and the node class
 NODE_MODULES = {
@@ -32,6 +34,11 @@ DEFAULT_NODES = ("ingest", "profile", "stiffness", "forecast", "rerun")
 DEFAULT_PARAMS = "default"
 
 
+#: what a node's exit code says (turnout_twin.nodes.common.run_node); negative: killed by that signal
+EXIT_MEANING = {2: "a bad parameter", 3: "its worker thread died", 4: "it failed", -9: "killed by SIGKILL",
+                -15: "killed by SIGTERM", -6: "aborted", -11: "segmentation fault"}
+
+
 class GraphError(RuntimeError):
     """A node could not be started or died; the message names it and where its log is."""
 
@@ -42,6 +49,29 @@ def params_file(name_or_path: str) -> Path:
     if p.suffix in (".yaml", ".yml") and p.is_file():
         return p
     return config_path("graph", name_or_path)
+
+
+_NAMESPACE = re.compile(r"(/[A-Za-z_][A-Za-z0-9_]*)+")
+#: a namespace longer than this is not one anybody typed (rcl limits whole topic names to 255)
+MAX_NAMESPACE_CHARS = 128
+
+
+def check_namespace(ns: str) -> str:
+    """A valid absolute ROS namespace (a relative one gets its leading '/'), checked before any node
+    starts: each node would otherwise die on it with its own traceback.
+
+    Raises:
+        GraphError: not a ROS namespace (names what is wrong).
+    """
+    if not isinstance(ns, str) or not ns:
+        raise GraphError("namespace: empty; expected e.g. /turnout")
+    if len(ns) > MAX_NAMESPACE_CHARS:
+        raise GraphError(f"namespace: {len(ns)} characters, at most {MAX_NAMESPACE_CHARS}")
+    full = ns if ns.startswith("/") else "/" + ns
+    if full == "/" or _NAMESPACE.fullmatch(full):
+        return full
+    raise GraphError(f"namespace {ns[:40]!r}: expected /name[/name...], each name letters, digits and _ "
+                     "(not starting with a digit), no trailing /")
 
 
 def ros_value(v: object) -> str:
@@ -69,6 +99,7 @@ class GraphSpec:
         unknown = [n for n in self.nodes if n not in NODE_MODULES]
         if unknown:
             raise GraphError(f"unknown node(s) {unknown}; known: {sorted(NODE_MODULES)}")
+        self.namespace = check_namespace(self.namespace)
         self.params_path = params_file(self.params)
 
     def fqn(self, node: str) -> str:
@@ -87,10 +118,14 @@ class GraphSpec:
 class GraphProcesses:
     """The graph as one child process per node; stop() is idempotent."""
 
-    def __init__(self, spec: GraphSpec, *, log_dir: Path | None = None, env_extra: dict[str, str] | None = None):
+    def __init__(self, spec: GraphSpec, *, log_dir: Path | None = None, env_extra: dict[str, str] | None = None,
+                 keep_fds: tuple[int, ...] = ()):
         self.spec = spec
         self.log_dir = log_dir
-        self.env = child_environ(env_extra)
+        # every node ends with this process, even on its kill -9 (rosenv.die_with_parent, in run_node)
+        self.env = child_environ({**(env_extra or {}), PARENT_PID_VAR: str(os.getpid())})
+        #: inherited by every node (a domain lock: held until the last node is gone)
+        self.keep_fds = tuple(keep_fds)
         self.procs: dict[str, subprocess.Popen] = {}
         self._logs: dict[str, IO] = {}
 
@@ -106,8 +141,11 @@ class GraphProcesses:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             out = open(self.log_dir / f"{name}.log", "ab")  # noqa: SIM115 - closed in stop()
             self._logs[name] = out
+        # a session of its own: a Ctrl-C in the terminal reaches the runner only, which stops the nodes
+        # in order; the nodes still die with the runner (PDEATHSIG + watchdog, rosenv.die_with_parent).
+        # Started from the thread that stops them: PDEATHSIG follows the thread that forked.
         self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT if out else None,
-                                            start_new_session=True)
+                                            start_new_session=True, pass_fds=self.keep_fds)
         return self.procs[name]
 
     def log_of(self, name: str) -> str:
@@ -128,10 +166,35 @@ class GraphProcesses:
         return out
 
     def check(self) -> None:
-        """Raise GraphError if a node has exited."""
+        """Raise GraphError if a node has exited, naming it, the cause it gave and its log."""
         for name, p in self.procs.items():
             if p.poll() is not None:
-                raise GraphError(f"node {name} exited with code {p.returncode} (log: {self.log_of(name)})")
+                cause = self.cause_of(name)
+                what = EXIT_MEANING.get(p.returncode)
+                raise GraphError(f"node {name} exited with code {p.returncode}{f' ({what})' if what else ''}"
+                                 f"{': ' + cause if cause else ''} (log: {self.log_of(name)})")
+
+    def cause_of(self, name: str) -> str:
+        """Why a node stopped: its last `error:` line (the last 8 kB of its log), else a full disk."""
+        if self.log_dir is None:
+            return ""
+        log = self.log_dir / f"{name}.log"
+        try:
+            with log.open("rb") as f:
+                f.seek(max(0, f.seek(0, 2) - 8192))
+                tail = f.read().decode("utf-8", "replace").splitlines()
+        except OSError:
+            tail = []
+        for line in reversed(tail):
+            if line.startswith("error: "):
+                return line[len("error: "):][:300]
+        try:
+            st = os.statvfs(self.log_dir)
+            if st.f_bavail * st.f_frsize < 64 * 1024:
+                return f"no space left on the disk of {self.log_dir.parent}"
+        except OSError:
+            pass
+        return ""
 
     def stop(self, timeout_s: float = 15.0) -> dict[str, int | None]:
         """Stop every node (all signalled at once, so this takes one timeout, not one per node)."""
@@ -164,9 +227,11 @@ class GraphProcesses:
 def run_processes(spec: GraphSpec) -> int:
     """`turnout-twin run`: start the graph, wait for SIGINT/SIGTERM, stop it. Returns the exit code."""
     stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda *_: stop.set())
-    graph = GraphProcesses(spec)
+    # live: the drivers' domain exactly; a second run there would meet this one's nodes
+    claim = claim_domain(exact=True)
+    graph = GraphProcesses(spec, keep_fds=(claim.fd,))
     graph.start()
     print(f"turnout-twin run: {len(graph.procs)} nodes in {spec.namespace} (domain "
           f"{graph.env['ROS_DOMAIN_ID']}, loopback only); SIGINT/SIGTERM stops", file=sys.stderr, flush=True)
@@ -181,11 +246,12 @@ def run_processes(spec: GraphSpec) -> int:
                 break
     finally:
         codes = graph.stop()
+        claim.release()
     print(f"turnout-twin run: stopped ({', '.join(f'{k}={v}' for k, v in codes.items())})", file=sys.stderr)
     return code
 
 
-def run_composed(spec: GraphSpec, *, stop: threading.Event | None = None) -> int:
+def run_composed(spec: GraphSpec, *, stop: threading.Event | None = None, domain_id: int | None = None) -> int:
     """All nodes of `spec` in this process, one multi-threaded executor, until SIGINT/SIGTERM or `stop`."""
     import importlib
 
@@ -197,7 +263,11 @@ def run_composed(spec: GraphSpec, *, stop: threading.Event | None = None) -> int
 
     context = rclpy.Context()
     main = threading.current_thread() is threading.main_thread()
-    rclpy.init(args=["turnout-twin", *spec.ros_args()], context=context,
+    claim = None
+    if main and domain_id is None:  # `run --composed`: the domain exactly, as run_processes
+        claim = claim_domain(exact=True)
+        domain_id = claim.domain_id
+    rclpy.init(args=["turnout-twin", *spec.ros_args()], context=context, domain_id=domain_id,
                signal_handler_options=SignalHandlerOptions.ALL if main else SignalHandlerOptions.NO)
     nodes = []
     code = 0
@@ -221,6 +291,10 @@ def run_composed(spec: GraphSpec, *, stop: threading.Event | None = None) -> int
         for n in nodes:
             n.destroy_node()
         rclpy.try_shutdown(context=context)
+        if claim is not None:
+            claim.release()
+    if code == 0 and any(getattr(n, "worker_failure", None) for n in nodes):
+        code = 3  # a worker thread died: the graph stopped (TwinNode.start_worker)
     return code
 
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import queue
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -61,7 +60,7 @@ class StiffnessNode(TwinNode):
         self.state_path = Path(state_dir) / f"stiffness_{self.turnout.name}.json" if state_dir else None
         self.vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
         self.settings = CalibrationSettings(dynamic=dynamic)
-        _, self.tm, self.channel_end = calibration_track(self.turnout, self.settings.approach_m)
+        _, self.tm, self.channel_end = calibration_track(self.turnout, self.settings.approach_m, self.settings.departure_m)
         self.cal = self.tracker = None
         self.cal_passages: list[PassageData] = []
         self.handled: list[str] = []
@@ -72,8 +71,7 @@ class StiffnessNode(TwinNode):
         self.create_subscription(PassageMsg, PASSAGES, self.on_passage, QOS_PASSAGES)
         self._queue: queue.Queue = queue.Queue()
         self._seen: set[str] = set()  # ids handled (worker thread only)
-        self._worker = threading.Thread(target=self._work, name="stiffness-worker", daemon=True)
-        self._worker.start()
+        self._worker = self.start_worker(self._work, "stiffness-worker")
         self.set_status(DiagnosticStatus.OK, f"waiting for {self.n_cal} passages to calibrate")
 
     def on_passage(self, msg: PassageMsg) -> None:
