@@ -181,3 +181,109 @@ def test_replay_into_a_foreign_folder_is_refused_before_the_graph_starts(tmp_pat
     one_line_error(run("replay", str(bag), "--out", str(out)), str(out), "not an output of turnout-twin")
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
     one_line_error(run("replay", str(bag), "--out", str(bag / "inside")), "inside the bag")
+
+
+# --- bounds on every input ------------------------------------------------------------------------
+SIM = ["simulate-passage", "--turnout", "plain_60e1", "--vehicle", "er20_loco"]
+FC = ["forecast", "--turnout", "at_60e1_500_1in12", "--traffic", "er20_vienna"]
+MC = ["make-campaign", "--turnout", "uk_56e1_1in13_usp", "--out", "never-written"]
+
+
+@pytest.mark.parametrize("args, option", [
+    (SIM + ["--speed-kmh", "0.001"], "--speed-kmh"),     # grew to 24 GB
+    (SIM + ["--speed-kmh", "1e9"], "--speed-kmh"),       # returned "results"
+    (SIM + ["--speed-kmh", "nan"], "--speed-kmh"),
+    (SIM + ["--speed-kmh", "inf"], "--speed-kmh"),
+    (SIM + ["--speed-kmh", "100", "--dip-mm", "1", "--dip-length-m", "1e-4"], "--dip-length-m"),  # 300 s, 3 GB
+    (SIM + ["--speed-kmh", "100", "--dip-mm", "-inf", "--dip-length-m", "1"], "--dip-mm"),
+    (FC + ["--to-mgt", "1e300"], "--to-mgt"),            # an ETA of months
+    (FC + ["--to-mgt", "nan"], "--to-mgt"),
+    (FC + ["--to-mgt", "10", "--samples", "100000000"], "--samples"),
+    (FC + ["--to-mgt", "10", "--seed", "-1"], "--seed"),
+    (FC + ["--to-mgt", "10", "--speed-points", "1000000"], "--speed-points"),
+    (MC + ["--hours", "inf"], "--hours"),
+    (MC + ["--hours", "1e6"], "--hours"),
+    (MC + ["--trains", "100000000"], "--trains"),
+    (MC + ["--sample-rate-hz", "1e12"], "--sample-rate-hz"),
+    (MC + ["--sample-rate-hz", "0"], "--sample-rate-hz"),
+    (["replay", "b", "--rate", "nan"], "--rate"),
+    (["replay", "b", "--rate", "1e-12"], "--rate"),
+    (["estimate-stiffness", "b", "--calibrate-on", "0"], "--calibrate-on"),
+])
+def test_numeric_arguments_have_a_physical_range(args, option):
+    res = run(*args, timeout=60)
+    assert res.returncode == 2
+    one_line_error(res, option, "expected")
+    assert not Path("never-written").exists()
+
+
+def test_a_stiffness_change_factor_must_be_physical(tmp_path):
+    for change in ("B045:6ft:inf", "B045:6ft:nan", "B045:6ft:1e9", "B045:6ft:0.5:nan"):
+        one_line_error(run(*MC[:-1], str(tmp_path / "c"), "--change", change), "factor")
+    assert not (tmp_path / "c").exists()
+
+
+def _yaml_bomb(levels: int = 9) -> str:
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    for i in range(1, levels + 1):
+        lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("text, needle", [
+    (_yaml_bomb(), "alias bomb"),                      # took a minute and 6 GB
+    ("name: a\nname: b\n", "duplicate key 'name'"),
+    ("x: " + "[" * 200 + "]" * 200 + "\n", "nested"),
+    ("a: &a [*a]\n", "YAML"),
+])
+def test_yaml_is_read_with_limits(tmp_path, text, needle):
+    p = tmp_path / "cfg.yaml"
+    p.write_text(text)
+    one_line_error(run("validate-config", "turnout", str(p), timeout=30), str(p), needle)
+
+
+def test_a_config_larger_than_the_limit_is_refused_before_parsing(tmp_path):
+    from turnout_twin.config import ConfigError, load_turnout
+    from turnout_twin.inputs import MAX_CONFIG_BYTES
+
+    p = tmp_path / "big.yaml"
+    p.write_text("# " + "x" * MAX_CONFIG_BYTES + "\n")
+    with pytest.raises(ConfigError, match="more than"):
+        load_turnout(p)
+
+
+SECRET = "s3cr3t-Hash.Value$6$abc"
+
+
+@pytest.mark.parametrize("kind", ["turnout", "vehicle", "traffic"])
+def test_an_error_on_a_foreign_file_never_echoes_its_content(tmp_path, kind):
+    # a shadow-like file, a plain text file, a YAML list, a mapping with foreign keys
+    texts = [f"root:{SECRET}:19000:0:99999:7:::\ndaemon:*:19000:0:99999:7:::\n",
+             f"The password is {SECRET} and nothing else.\n" * 40,
+             f"- {SECRET}\n- {SECRET}\n",
+             f"name: {SECRET}\nsecret_key: {SECRET}\n",
+             f"{SECRET}: 1\n"]
+    for i, text in enumerate(texts):
+        p = tmp_path / f"f{i}.yaml"
+        p.write_text(text)
+        res = run("validate-config", kind, str(p), timeout=30)
+        line = one_line_error(res, str(p))
+        assert SECRET not in line and "s3cr3t" not in line and "19000" not in line, line
+        assert len(line) < 600, line
+
+
+def test_non_regular_files_are_refused_not_read(tmp_path):
+    from turnout_twin.inputs import InputError, read_text
+
+    for dev in ("/dev/zero", "/dev/urandom"):
+        with pytest.raises(InputError, match="not a regular file"):
+            read_text(dev, max_bytes=100)
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match="not a regular file"):
+        read_text(fifo, max_bytes=100)
+
+
+def test_a_bad_namespace_is_one_line_before_any_node_starts():
+    for ns in ("bad ns", "/1x", "a//b", "/ok/", "/" + "x" * 300):
+        one_line_error(run("run", "--namespace", ns, timeout=30), "namespace")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -31,6 +32,49 @@ class Interrupted(KeyboardInterrupt):
 
 def _raise_interrupted(signum: int, _frame: Any) -> None:
     raise Interrupted(signum)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block): `turnout-twin CMD: error: ...`, exit 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message.splitlines()[0] if message else 'bad arguments'}\n")
+
+
+def bounded(lo: float, hi: float, unit: str, *, integer: bool = False, lo_open: bool = False) -> Callable[[str], Any]:
+    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with lo_open), checked before anything
+    runs: every numeric argument has a physical range, so no value can make the twin allocate or
+    loop without bound (a speed of 0.001 km/h is a passage of days; NaN compares false everywhere)."""
+    def parse(text: str) -> Any:
+        try:
+            v = int(text, 10) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {'an integer' if integer else 'a number'}, got "
+                                             f"{text[:40]!r}") from None
+        low_ok = v > lo if lo_open else v >= lo
+        if not (math.isfinite(v) and low_ok and v <= hi):
+            raise argparse.ArgumentTypeError(
+                f"expected {'an integer' if integer else 'a number'} in {'(' if lo_open else '['}{lo:g}, {hi:g}] "
+                f"{unit}, got {text[:40]}")
+        return v
+    parse.__name__ = "number" if not integer else "integer"
+    return parse
+
+
+#: the physical range of each numeric argument (value, unit); see `bounded`
+SPEED_KMH = bounded(10.0, 400.0, "km/h (below 10 km/h a VTI passage takes minutes and gigabytes)")
+DIP_MM = bounded(0.0, 20.0, "mm")
+DIP_LENGTH_M = bounded(0.05, 20.0, "m (a shorter dip is below the rail model's resolution)")
+MGT = bounded(0.0, 500.0, "MGT (a crossing's life is 100-300 MGT)", lo_open=True)
+SAMPLES = bounded(1, 100, "samples", integer=True)
+SEED = bounded(0, 2**32 - 1, "", integer=True)
+GROUPS = bounded(1, 100, "groups", integer=True)
+SPEED_POINTS = bounded(1, 20, "speeds", integer=True)
+HOURS = bounded(0.0, 168.0, "h (a week)", lo_open=True)
+TRAINS = bounded(1, 2000, "trains", integer=True)
+SAMPLE_RATE_HZ = bounded(100.0, 10_000.0, "Hz (seed 004: 500 Hz geophones, 2 kHz accelerometers)")
+RATE = bounded(0.01, 100_000.0, "x real time")
+PASSAGES = bounded(1, 10_000, "passages", integer=True)
 
 
 def _lazy(module: str, func: str) -> Handler:
@@ -140,7 +184,7 @@ def _add_json(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="turnout-twin",
         description="Digital twin of an instrumented railway turnout: ingest geophone/accelerometer "
                     "streams and CALIPRI scans, back-calculate trackbed stiffness, forecast ballast "
@@ -165,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory (MCAP or sqlite3)")
     _add_turnout(p)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--rate", type=float, metavar="R", help="replay at R x real time (bag time; the default is --max-speed)")
+    g.add_argument("--rate", type=RATE, metavar="R", help="replay at R x real time (bag time; the default is --max-speed)")
     g.add_argument("--max-speed", action="store_true",
                    help="as fast as the graph keeps up, flow-controlled: nothing is lost (the default)")
     p.add_argument("--out", metavar="DIR", default="out/replay", help="output directory (default out/replay)")
@@ -189,9 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
             _simulate_passage)
     _add_turnout(p, required=True)
     p.add_argument("--vehicle", metavar="CFG", required=True, help="vehicle config: path or bundled name")
-    p.add_argument("--speed-kmh", type=float, metavar="V", required=True, help="running speed, km/h")
-    p.add_argument("--dip-mm", type=float, metavar="D", help="V-shaped dip depth at the crossing transition, mm")
-    p.add_argument("--dip-length-m", type=float, metavar="L", help="dip length, m (total angle 4D/L)")
+    p.add_argument("--speed-kmh", type=SPEED_KMH, metavar="V", required=True, help="running speed, km/h")
+    p.add_argument("--dip-mm", type=DIP_MM, metavar="D", help="V-shaped dip depth at the crossing transition, mm")
+    p.add_argument("--dip-length-m", type=DIP_LENGTH_M, metavar="L", help="dip length, m (total angle 4D/L)")
     _add_json(p)
 
     p = add("estimate-stiffness", "back-calculate per-bearer trackbed stiffness from the passages in a bag "
@@ -199,39 +243,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", metavar="BAG")
     _add_turnout(p)
     p.add_argument("--static", action="store_true", help="quasi-static model only (no dynamic correction; faster)")
-    p.add_argument("--calibrate-on", type=int, metavar="N", help="calibrate on the first N passages (default all)")
+    p.add_argument("--calibrate-on", type=PASSAGES, metavar="N", help="calibrate on the first N passages (default all)")
     _add_json(p)
 
     p = add("forecast", "iterative ballast settlement and crossing degradation forecast",
             _lazy("turnout_twin.forecast.cli", "run_forecast"))
     _add_turnout(p, required=True)
     p.add_argument("--traffic", metavar="CFG", required=True, help="traffic config: path or bundled name")
-    p.add_argument("--to-mgt", type=float, metavar="X", required=True, help="forecast horizon, MGT")
-    p.add_argument("--samples", type=int, metavar="N", help="Monte-Carlo samples behind the bands (default 5; 1: no bands)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the sampling")
-    p.add_argument("--dip-groups", type=int, metavar="G", help="merge the traffic's dips into G groups (speed)")
-    p.add_argument("--speed-points", type=int, default=1, metavar="P", help="speeds per train type (default 1: the mean)")
+    p.add_argument("--to-mgt", type=MGT, metavar="X", required=True, help="forecast horizon, MGT")
+    p.add_argument("--samples", type=SAMPLES, metavar="N", help="Monte-Carlo samples behind the bands (default 5; 1: no bands)")
+    p.add_argument("--seed", type=SEED, default=0, metavar="S", help="random seed of the sampling")
+    p.add_argument("--dip-groups", type=GROUPS, metavar="G", help="merge the traffic's dips into G groups (speed)")
+    p.add_argument("--speed-points", type=SPEED_POINTS, default=1, metavar="P", help="speeds per train type (default 1: the mean)")
     _add_json(p)
 
     p = add("recalibrate", "fit the damage model parameters to measured history",
             _lazy("turnout_twin.forecast.cli", "run_recalibrate"))
     p.add_argument("history", metavar="HISTORY", help="a history folder (history.yaml, settlement.csv, scans/bags)")
     _add_turnout(p)
-    p.add_argument("--dip-groups", type=int, metavar="G", help="merge the traffic's dips into G groups (speed)")
+    p.add_argument("--dip-groups", type=GROUPS, metavar="G", help="merge the traffic's dips into G groups (speed)")
     _add_json(p)
 
     p = add("make-campaign", "write a synthetic field campaign bag (VTI-simulated trains, sensor models, "
             "CALIPRI scans) with its ground truth in BAG/truth.json", _make_campaign)
     _add_turnout(p, required=True)
     p.add_argument("--out", metavar="BAG", required=True, help="bag directory to write")
-    p.add_argument("--hours", type=float, default=1.0, metavar="H", help="campaign duration, hours")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed")
+    p.add_argument("--hours", type=HOURS, default=1.0, metavar="H", help="campaign duration, hours")
+    p.add_argument("--seed", type=SEED, default=0, metavar="S", help="random seed")
     p.add_argument("--traffic", metavar="CFG", default="uk_mixed", help="traffic mix (default uk_mixed)")
-    p.add_argument("--trains", type=int, metavar="N", help="exactly N trains (default: the traffic's rate x hours)")
+    p.add_argument("--trains", type=TRAINS, metavar="N", help="exactly N trains (default: the traffic's rate x hours)")
     p.add_argument("--change", metavar="BEARER:SIDE:FACTOR[:AT]",
                    help="a bearer end's trackbed stiffness x FACTOR from fraction AT of the campaign (e.g. B045:6ft:0.5:0.5)")
     p.add_argument("--dead-channel", action="append", metavar="ID", help="a channel that records a flat line (repeatable)")
-    p.add_argument("--sample-rate-hz", type=float, default=500.0, help="logger sample rate, Hz (seed 004: 500)")
+    p.add_argument("--sample-rate-hz", type=SAMPLE_RATE_HZ, default=500.0, help="logger sample rate, Hz (seed 004: 500)")
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     p.add_argument("--overwrite", action="store_true", help="replace an existing BAG")
     _add_json(p)

@@ -15,27 +15,17 @@ from typing import Any, Iterable, Iterator, Mapping
 
 import yaml
 
+from turnout_twin.inputs import MAX_CONFIG_BYTES, InputError, read_text, shown
+
 from .errors import ConfigError
 
 _MISSING = object()
 
 
 def describe(value: Any) -> str:
-    """A short, readable rendering of an offending value for error messages."""
-    if isinstance(value, bool):
-        return f"{value!r} (a bool)"
-    if isinstance(value, str):
-        try:
-            float(value)
-        except ValueError:
-            return repr(value)
-        return f"{value!r} (a string)"
-    if value is None:
-        return "null"
-    if isinstance(value, (dict, list)):
-        text = repr(value)
-        return f"a {type(value).__name__} {text[:60] + '...' if len(text) > 60 else text}"
-    return repr(value)
+    """A short rendering of an offending value for error messages: numbers and short plain words
+    as they are, anything else by kind and size (turnout_twin.inputs.shown: never a file's text)."""
+    return shown(value)
 
 
 @dataclass(frozen=True)
@@ -65,29 +55,115 @@ class Node:
         return Node(value, self.file, self.child_path(key))
 
 
-def load_yaml(path: Path, label: str) -> Node:
-    """Read a YAML file with ``yaml.safe_load``.
+#: limits of a YAML document (configs are a few hundred nodes; the largest bundled about 3000)
+MAX_YAML_NODES = 200_000  # after alias expansion: an "alias bomb" of nested anchors is refused
+MAX_YAML_DEPTH = 64
+MAX_SEQUENCE_ITEMS = 10_000
+
+
+class _Loader(yaml.SafeLoader):
+    """safe_load with duplicate keys refused (YAML would silently keep the last one)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    hash(key)
+                except TypeError:
+                    continue  # SafeLoader reports an unhashable key itself
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {shown(key)} (first at line {seen[key] + 1})", key_node.start_mark)
+                seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+def _expanded_size(root: yaml.Node) -> tuple[int, int]:
+    """(nodes after alias expansion, depth) of a composed YAML graph, without expanding it
+    (shared nodes are sized once: an alias bomb is measured in microseconds, not built)."""
+    size: dict[int, int] = {}
+    depth: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    on_path: set[int] = set()
+    while stack:
+        node, done = stack.pop()
+        k = id(node)
+        if done:
+            kids = _children(node)
+            size[k] = min(1 + sum(size[id(c)] for c in kids), MAX_YAML_NODES + 1)
+            depth[k] = 1 + max((depth[id(c)] for c in kids), default=0)
+            on_path.discard(k)
+            continue
+        if k in size:
+            continue
+        if k in on_path:  # a recursive structure (an anchor inside itself): endless when expanded
+            return MAX_YAML_NODES + 1, MAX_YAML_DEPTH + 1
+        on_path.add(k)
+        stack.append((node, True))
+        stack.extend((c, False) for c in _children(node) if id(c) not in size)
+    return size[id(root)], depth[id(root)]
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [n for kv in node.value for n in kv]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def parse_yaml(text: str, label: str) -> Any:
+    """Plain data of a YAML document, bounded: at most MAX_YAML_NODES nodes after alias expansion,
+    MAX_YAML_DEPTH levels, no duplicate keys, no tags beyond plain YAML.
 
     Raises:
-        ConfigError: unreadable file or YAML syntax error (with line and column).
+        ConfigError: naming `label` and the line, never the text.
     """
+    loader = _Loader(text)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{label}: cannot read file: {exc.strerror or exc}", file=label) from exc
-    try:
-        # safe_load builds plain data only: a tag such as !!python/object/apply is an
-        # error, never a call (configs come from users)
-        data = yaml.safe_load(text)
+        root = loader.get_single_node()
+        if root is None:
+            return None
+        n, depth = _expanded_size(root)
+        if n > MAX_YAML_NODES:
+            raise ConfigError(f"{label}: more than {MAX_YAML_NODES} YAML nodes once its aliases are expanded "
+                              "(an alias bomb?); refused", file=label)
+        if depth > MAX_YAML_DEPTH:
+            raise ConfigError(f"{label}: nested more than {MAX_YAML_DEPTH} levels deep; refused", file=label)
+        return loader.construct_document(root)
+    except RecursionError:
+        raise ConfigError(f"{label}: nested too deeply; refused", file=label) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        problem = getattr(exc, "problem", None) or type(exc).__name__
         if isinstance(exc, yaml.constructor.ConstructorError):
-            raise ConfigError(f"{label}: unsupported YAML tag at {where} ({problem}): configs are plain YAML, "
-                              f"read with safe loading", file=label) from exc
-        raise ConfigError(f"{label}: YAML syntax error at {where}: {problem}", file=label) from exc
-    return Node(data, label, "")
+            if str(problem).startswith("duplicate key"):
+                raise ConfigError(f"{label}: {problem} at {where}: each key once", file=label) from None
+            raise ConfigError(f"{label}: unsupported YAML tag at {where} ({str(problem)[:160]}): configs are "
+                              f"plain YAML, read with safe loading", file=label) from None
+        raise ConfigError(f"{label}: YAML syntax error at {where}: {problem}", file=label) from None
+    finally:
+        loader.dispose()
+
+
+def load_yaml(path: Path, label: str) -> Node:
+    """Read a YAML config file: a regular file of at most MAX_CONFIG_BYTES, parsed by parse_yaml.
+
+    Raises:
+        ConfigError: unreadable, too large, not UTF-8, YAML error, limits (line and column named,
+            never the file's text).
+    """
+    try:
+        text = read_text(path, max_bytes=MAX_CONFIG_BYTES, what="YAML config")
+    except InputError as exc:
+        msg = str(exc)
+        raise ConfigError(label + msg[len(str(path)):] if msg.startswith(str(path)) else msg, file=label) from None
+    # safe loading builds plain data only: a tag such as !!python/object/apply is an
+    # error, never a call (configs come from users)
+    return Node(parse_yaml(text, label), label, "")
 
 
 def mapping(node: Node, required: Iterable[str], optional: Iterable[str] = ()) -> dict[str, Node]:
@@ -101,12 +177,18 @@ def mapping(node: Node, required: Iterable[str], optional: Iterable[str] = ()) -
     required = tuple(required)
     allowed = required + tuple(k for k in optional if k not in required)
     if not isinstance(node.value, dict):
+        if not node.path:  # the whole file: say what it is, never what it holds
+            raise node.error(f"expected a mapping (YAML) with keys {', '.join(allowed)}; the file holds "
+                             f"{'nothing' if node.value is None else 'a ' + type(node.value).__name__.replace('str', 'text')} "
+                             "(not a config file of this kind?)")
         raise node.fail(f"a mapping with keys {list(allowed)}", node.value)
     where = f"in {node.path}" if node.path else "at the top level"
     for key in node.value:
         if key not in allowed:
-            raise node.at(str(key), None).error(
-                f"unknown key '{key}' {where} (a typo?); expected one of the allowed keys: {', '.join(allowed)}")
+            name = str(key) if isinstance(key, str) and _KEY.fullmatch(key) else None
+            raise (node.at(name, None) if name else node).error(
+                f"unknown key {repr(name) if name else shown(key)} {where} (a typo?); expected one of the allowed "
+                f"keys: {', '.join(allowed)}")
     for key in required:
         if key not in node.value:
             raise node.at(key, None).error(f"missing required key '{key}' {where} "
@@ -150,7 +232,75 @@ def number(node: Node, *, gt: float | None = None, ge: float | None = None,
         raise node.fail(expected, v)
     if (gt is not None and not v > gt) or (ge is not None and not v >= ge) or (le is not None and not v <= le):
         raise node.fail(expected, v)
+    rng = physical_range(node.path)
+    if rng is not None and not rng[0] <= v <= rng[1]:
+        lo, hi, why = rng
+        raise node.fail(f"{kind} in [{_fmt(lo)}, {_fmt(hi)}] ({why})", v)
     return float(v)
+
+
+#: the physical range of every numeric config key, by key name (or "parent.key"): far beyond any
+#: real turnout, vehicle or traffic, but finite, so that no value can make the models allocate or
+#: loop without bound (a bearer spacing of 1e-9 m, a damage step of 1e-12 MGT, 1e12 trains a day)
+PHYSICAL_RANGES: dict[str, tuple[float, float, str]] = {
+    # turnout: geometry, m
+    "x_m": (-2000.0, 2000.0, "m along the track"),
+    "nose_x_m": (-2000.0, 2000.0, "m along the track"),
+    "transition_offset_m": (0.0, 20.0, "m"),
+    "width_m": (0.0, 5.0, "m"),
+    "length_m": (0.0, 200.0, "m"),
+    "rail_gauge_m": (0.5, 3.0, "m"),
+    "rails_per_side": (1, 10, "rails"),
+    "bending_factor": (0.0, 100.0, "-"),
+    "dip_depth_mm": (0.0, 50.0, "mm"),
+    "dip_length_m": (0.05, 50.0, "m"),
+    "section_spacing_m": (0.001, 10.0, "m"),
+    # stiffness, damping
+    "stiffness_kn_per_mm": (0.0, 1e5, "kN/mm"),
+    "pad_stiffness_kn_per_mm": (0.0, 1e5, "kN/mm"),
+    "trackbed_stiffness_kn_per_mm": (0.0, 1e5, "kN/mm"),
+    "cess": (0.0, 1e5, "per side"),
+    "6ft": (0.0, 1e5, "per side"),
+    "void_gap_mm": (0.0, 100.0, "mm"),
+    "damping_kns_per_m": (0.0, 1e5, "kNs/m"),
+    "natural_frequency_hz": (0.01, 1e5, "Hz"),
+    "damping_ratio": (0.0, 10.0, "-"),
+    # vehicles
+    "mass_kg": (0.0, 1e6, "kg"),
+    "pitch_inertia_kg_m2": (0.0, 1e10, "kg m^2"),
+    "stiffness_kn_per_m": (0.0, 1e8, "kN/m"),
+    "bogie_centres_m": (0.0, 200.0, "m"),
+    "first_axle_m": (0.0, 200.0, "m"),
+    "wheelbase_m": (0.0, 50.0, "m"),
+    "wheel_radius_m": (0.05, 5.0, "m"),
+    "static_axle_load_kn": (0.0, 2000.0, "kN"),
+    # traffic
+    "trains_per_day": (0.0, 10_000.0, "trains a day: one every 9 s"),
+    "speed_kmh.mean": (1.0, 500.0, "km/h"),
+    "speed_kmh.std": (0.0, 200.0, "km/h"),
+    "count": (1, 1000, "vehicles"),
+    "depth_mm": (0.0, 50.0, "mm"),
+    "dips.length_m": (0.05, 50.0, "m: a shorter dip is below the rail model's resolution"),
+    "weight": (0.0, 1e6, "-"),
+    # rail sections
+    "mass_kg_per_m": (0.0, 1000.0, "kg/m"),
+    "second_moment_cm4": (0.0, 1e7, "cm^4"),
+    "youngs_modulus_gpa": (0.0, 2000.0, "GPa"),
+    "shear_area_cm2": (0.0, 1e5, "cm^2"),
+    # damage model steps: a tiny step is an endless forecast
+    "max_step_mgt": (0.001, 1000.0, "MGT"),
+    "max_crossing_increment_mm": (1e-4, 100.0, "mm"),
+    "max_settlement_increment_mm": (1e-4, 100.0, "mm"),
+    "cycles": (1.0, 1e12, "cycles"),
+}
+
+
+def physical_range(path: str) -> tuple[float, float, str] | None:
+    """The PHYSICAL_RANGES entry of a key path (``trains[2].speed_kmh.mean``), if any."""
+    parts = re.sub(r"\[\d+\]", "", path).split(".")
+    if len(parts) >= 2 and f"{parts[-2]}.{parts[-1]}" in PHYSICAL_RANGES:
+        return PHYSICAL_RANGES[f"{parts[-2]}.{parts[-1]}"]
+    return PHYSICAL_RANGES.get(parts[-1])
 
 
 def positive(node: Node) -> float:
@@ -197,6 +347,8 @@ def sequence(node: Node, *, min_len: int = 0) -> Iterator[Node]:
     v = node.value
     if not isinstance(v, list) or len(v) < min_len:
         raise node.fail(f"a list of at least {min_len} item(s)" if min_len else "a list", v)
+    if len(v) > MAX_SEQUENCE_ITEMS:
+        raise node.fail(f"a list of at most {MAX_SEQUENCE_ITEMS} items", v)
     return (node.at(i, item) for i, item in enumerate(v))
 
 
@@ -215,6 +367,7 @@ def per_side(node: Node, sides: tuple[str, ...], check) -> tuple[float, ...]:
 
 
 _YAML11_EXP = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+_KEY = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_]{0,39}")
 
 
 def _fmt(x: float) -> str:

@@ -67,8 +67,10 @@ class StiffnessChange:
             at = float(parts[3]) if len(parts) == 4 else 0.5
         except ValueError:
             raise ValueError(f"stiffness change {text!r}: FACTOR and AT_FRACTION must be numbers") from None
-        if parts[1] not in SIDES or not factor > 0 or not 0 <= at <= 1:
-            raise ValueError(f"stiffness change {text!r}: side must be one of {SIDES}, factor > 0, 0 <= at <= 1")
+        # NaN fails every comparison; a factor beyond 100 (or inf) is no trackbed
+        if parts[1] not in SIDES or not 0 < factor <= 100 or not 0 <= at <= 1:
+            raise ValueError(f"stiffness change {text!r}: side must be one of {SIDES}, 0 < factor <= 100, "
+                             "0 <= at <= 1")
         return cls(parts[0], parts[1], factor, at)
 
 
