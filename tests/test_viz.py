@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from turnout_twin.config import SIDES, load_turnout
-from turnout_twin.viz import TwinRecording, VizError, read_rrd, reference_from_turnout, report_numbers, write_report
+from turnout_twin.viz import (TwinRecording, VizError, blueprint_views, empty_views, read_rrd, reference_from_turnout,
+                              report_numbers, write_report)
 
 T0 = 1_773_480_000_000_000_000          # 2026-03-14, ns since the epoch
 HOUR = 3_600_000_000_000
@@ -94,7 +95,7 @@ def test_entity_paths(recorded, turnout):
                 "plan/changes", "stiffness/B003-cess", "stiffness/B047-6ft", "stiffness_fit/displacement_error_pct",
                 "stiffness_profile/cess/estimate", "stiffness_profile/6ft/two_sigma", "stiffness_profile/cess/voids",
                 "displacement/B047-cess", "trains/speed_kmh", "passage/displacement/mean",
-                "profiles/crossing_nose/0150mm", "profiles/wing_rail/m0100mm", "profiles/frame/axes/frame",
+                "profiles/crossing_nose/0150mm", "profiles/wing_rail/m0100mm", "profiles/crossing_nose/frame/axes/frame",
                 "crossing/change/sections", "crossing/trajectory/wheel", "crossing_state/dip_depth_mm",
                 "forecast/settlement/max", "forecast/settlement/near_crossing", "forecast/crossing/change/band",
                 "forecast/crossing/contact_force/median", "forecast_horizon/max_settlement_mm", "log"}
@@ -146,6 +147,104 @@ def test_forecast_values(recorded, turnout):
     # the most settling bearer is the one nearest the crossing nose (B047 at 29.9 m)
     assert data["latest"]["forecast/settlement/max"]["LineStrips2D:labels"] == ["B047 (max)"]
     assert len(data["latest"]["forecast/settlement/bearers"]["LineStrips2D:strips"]) == turnout.n_bearers
+
+
+# ------------------------------------------------ every view of the blueprint holds data
+
+def record_campaign(t, path: Path, *, passages: int = 3, forecast: bool = True) -> Path:
+    """A small campaign through the functional core, as the rerun node logs a replay: layout, passages,
+    a stiffness estimate after each, two crossing states, CALIPRI sections of both rails, a forecast
+    (with calendar days) at the end. Every view of the blueprint has something to show in it."""
+    with TwinRecording(t, recording_id="viz-campaign") as rec:
+        rec.save(path)
+        rec.log_layout()
+        y = np.linspace(-0.03, 0.03, 61)
+        for rail, width in (("crossing_nose", 0.02), ("wing_rail", 0.01)):
+            for k, pos in enumerate((0.05, 0.2, 0.4)):
+                rec.log_profile(T0 + k, rail, pos, y * (0.5 + k / 2), -width * (y / 0.03) ** 2)
+        for n in range(passages):
+            t_n = T0 + (n + 1) * HOUR
+            p = _passage(t)
+            p.update(passage_id=f"uk_56e1_1in13_usp-{n}", speed_m_per_s=20.0 + 3 * n,
+                     displacement_m=p["displacement_m"] * (1 + 0.05 * n))
+            assert rec.log_passage(t_n, **p) == n + 1
+            rec.log_stiffness(t_n + 1000, **_estimate(t, 1.0 - 0.03 * n, changed=("B047-cess",) if n else ()),
+                              passages_used=n + 1, error_pct=1.0 / (n + 1))
+            if n in (0, passages - 1):
+                rec.log_crossing(t_n, [0.05, 0.15, 0.3], [-0.0001 * (n + 1), -0.0003 * (n + 1), -0.0002], 0.0015,
+                                 0.6, np.linspace(-0.5, 1.0, 31), -0.0015 * np.exp(-np.linspace(-1.2, 1.8, 31) ** 2))
+        if forecast:
+            f = _forecast(t)
+            rec.log_forecast(T0 + (passages + 1) * HOUR, **f, days=np.linspace(0.0, 400.0, f["mgt"].size))
+    return path
+
+
+@pytest.fixture(scope="module")
+def campaign(turnout, tmp_path_factory):
+    return record_campaign(turnout, tmp_path_factory.mktemp("campaign") / "twin.rrd")
+
+
+def test_blueprint_read_back(campaign):
+    """The stored layout: three tabs above the log, side panels collapsed, the time panel on sim_time."""
+    layout = blueprint_views(campaign)
+    assert layout["tabs"] == ["Trackbed", "Forecast", "Crossing"]
+    assert layout["timeline"] == "sim_time"
+    assert layout["panels"] == {"blueprint_panel": 2, "selection_panel": 2, "time_panel": 2}   # 2: collapsed
+    views = {v["origin"]: v for v in layout["views"]}
+    assert len(views) == len(layout["views"]) == 14
+    assert views["plan"]["tab"] == "Trackbed" and views["plan"]["class"] == "2D"
+    assert views["forecast/summary"]["class"] == "TextDocument" and views["forecast/summary"]["tab"] == "Forecast"
+    assert views["log"]["tab"] is None and views["log"]["class"] == "TextLog"
+    assert views["crossing_state"]["queries"] == ["$origin/**"]
+
+
+def test_every_view_holds_data_when_opened(campaign):
+    """For every view of the blueprint, what it shows holds data at the time the viewer opens on."""
+    assert empty_views(campaign) == []
+
+
+def test_empty_views_are_named(turnout, tmp_path):
+    """The check fails where a view would be empty: a recording of the layout alone, one passage, no forecast."""
+    only_layout = tmp_path / "layout.rrd"
+    with TwinRecording(turnout) as rec:
+        rec.save(only_layout)
+        rec.log_layout()
+    problems = empty_views(only_layout)
+    # the plan is drawn from the layout; the pending forecast plots hold only their placeholder
+    # and the log has no stamped entry yet; the forecast summary says it is waiting (text)
+    named = {p.split(" (")[0] for p in problems}
+    assert "Trackbed / Turnout plan: trackbed stiffness per bearer end, kN/mm" not in " ".join(named)
+    assert "Forecast / Settlement forecast per bearer, mm vs traffic, MGT" in named
+    assert "viewport / Log" in named
+    assert not any(p.startswith("Forecast / Forecast at the horizon") for p in problems)
+    assert len(problems) == 12, problems
+    one = record_campaign(turnout, tmp_path / "one.rrd", passages=1, forecast=False)
+    problems = empty_views(one)
+    assert sorted(p.split(":")[0] for p in problems) == [
+        "Crossing / Crossing state, mm (TimeSeries, crossing_state)",
+        "Forecast / Crossing change, mm, and peak Q, kN, vs MGT (2D, forecast/crossing)",
+        "Forecast / Settlement forecast per bearer, mm vs traffic, MGT (band",
+        "Trackbed / Bearer displacement per passage, mm (TimeSeries, displacement)",
+        "Trackbed / Model vs measured displacement, % (TimeSeries, stiffness_fit)",
+        "Trackbed / Stiffness per instrumented bearer end, kN/mm (blue",
+        "Trackbed / Train speed, km/h (TimeSeries, trains)"], problems
+
+
+def test_forecast_is_static_and_dated(campaign, turnout):
+    """The forecast shows whatever the time cursor (static), with calendar dates under the MGT axis."""
+    data = read_rrd(campaign)
+    latest = data["latest"]
+    assert latest["forecast/settlement/max"]["LineStrips2D:labels"] == ["B047 (max)"]
+    assert latest["forecast/settlement/pending"].get("Points2D:positions") in (None, [])   # placeholder gone
+    dates = latest["forecast/settlement/axes/dates"]["Points2D:labels"]
+    # 0-10 MGT over 400 days from T0 (2026-03-14): tick 10 MGT is day 400
+    assert dates[0] == "2026-03-14" and dates[-1] == "2027-04-18"
+    summary = latest["forecast/summary"]["TextDocument:text"][0]
+    assert "horizon 10.00 MGT, 2027-04-18 (400 days)" in summary and "| max settlement (B047) | 6.32 mm | 5.06-7.91 mm |" in summary   # 2 x sqrt(10) mm at the nose
+    assert "forecast/settlement/max" not in data["scalars"]
+    # every text line is stamped (a static one would hide the stamped ones in the viewer)
+    assert all(t is not None for t, _, _ in data["text_log"])
+    assert data["text_log"][0][2].startswith("turnout uk_56e1_1in13_usp: 108 bearers")
 
 
 def test_bad_inputs(turnout):

@@ -135,7 +135,8 @@ class RerunNode(TwinNode):
         f = lambda name: np.asarray(getattr(msg, name), dtype=float)  # noqa: E731
         self.rec.log_forecast(stamp_ns(msg.header.stamp), f("mgt"), ids, f("bearer_x_m"), sb("settlement_m"),
                               sb("settlement_p05_m"), sb("settlement_p95_m"), f("crossing_change_m"),
-                              f("crossing_change_p05_m"), f("crossing_change_p95_m"), f("peak_contact_force_n"))
+                              f("crossing_change_p05_m"), f("crossing_change_p95_m"), f("peak_contact_force_n"),
+                              days=f("days"))
 
     def on_scan(self, msg: ProfileScan) -> None:
         s = profile_section(msg)

@@ -12,17 +12,20 @@ Entity paths (``<end>`` is a channel id such as ``B047-cess``):
 
 - ``plan/...`` (static layout, then ``plan/stiffness``, ``plan/voids``, ``plan/changes`` per estimate)
 - ``stiffness/<end>`` kN/mm and ``stiffness_fit/displacement_error_pct`` over time
-- ``stiffness_profile/<side>/...`` kN/mm against x, with +-2 sigma bars
+- ``stiffness_profile/<side>/...`` kN/mm against x, with its +-2 sigma band
 - ``displacement/<end>`` mm (mean over the axles of a passage), ``trains/speed_kmh``
 - ``passage/displacement/...`` the last passage's displacement against x
-- ``profiles/<rail>/<position>`` CALIPRI sections (lateral y, vertical z, mm)
+- ``profiles/<rail>/<position>`` CALIPRI sections (lateral y, vertical z, mm), one plot per rail
 - ``crossing/change/...``, ``crossing/trajectory/...``, ``crossing_state/...`` scalars
-- ``forecast/settlement/...``, ``forecast/crossing/{change,contact_force}/...``,
-  ``forecast_horizon/{max_settlement_mm,crossing_change_mm,peak_contact_force_kn}``
+- ``forecast/settlement/...``, ``forecast/crossing/{change,contact_force}/...``, ``forecast/summary``
+  (static: the newest forecast is there whatever the time cursor), and the history of
+  ``forecast_horizon/{max_settlement_mm,crossing_change_mm,peak_contact_force_kn}`` over time
 - ``log`` the text log
 
 x-y plots are drawn in rerun 2D views in plot frames with their own axes (see
 :mod:`turnout_twin.viz.plot2d`); the values to read back are the scalars and labels.
+:func:`blueprint_views` and :func:`empty_views` read the layout back from an .rrd and
+check that every view holds data in the state the viewer opens in.
 """
 from __future__ import annotations
 
@@ -40,10 +43,11 @@ import rerun.blueprint as rrb
 from turnout_twin.config import SIDES, Turnout
 
 from .errors import VizError
-from .plot2d import (AXIS_COLOR, GRID_COLOR, PLOT_AXIS_RADIUS, PLOT_GAP, PLOT_HEIGHT, PLOT_LINE_RADIUS,
-                     PLOT_POINT_RADIUS, Frame, colormap, nice_range)
+from .plot2d import (AXIS_COLOR, GRID_COLOR, PLOT_AXIS_RADIUS, PLOT_GAP, PLOT_LINE_RADIUS, PLOT_POINT_RADIUS,
+                     PLOT_WIDTH, TICK_LABEL_GAP, Frame, colormap, fmt, nice_range, ticks, view_bounds)
 
-__all__ = ["TwinRecording", "read_rrd", "APPLICATION_ID", "SIM_TIME", "PASSAGE", "FORECAST", "LOOPBACK"]
+__all__ = ["TwinRecording", "read_rrd", "blueprint_views", "empty_views", "APPLICATION_ID", "SIM_TIME", "PASSAGE",
+           "FORECAST", "LOOPBACK"]
 
 APPLICATION_ID = "turnout_twin"
 SIM_TIME = "sim_time"          # timestamp timeline: the message stamps (ns since the epoch)
@@ -55,26 +59,44 @@ KN_PER_MM = 1e6   # N/m
 MM = 1e3          # m -> mm
 KN = 1e-3         # N -> kN
 KMH = 3.6         # m/s -> km/h
+DAY_NS = 86_400 * 10**9
 
-# Plan view, metres. Drawing sizes only, not model inputs.
-RAIL_RADIUS_M = 0.035          # half a rail head (~70 mm) so the rails read as rails at full zoom-out
-OUTLINE_RADIUS_M = 0.01        # bearer outlines
+# Plan view, metres along the track; across the track the drawing is stretched by
+# PLAN_Y_SCALE so a 70 m x 2.5 m turnout reads at a glance in a full-width panel.
+PLAN_Y_SCALE = 3.0
+RAIL_RADIUS_M = 0.05           # rail lines, drawn width
+OUTLINE_RADIUS_M = 0.015       # bearer outlines
 CHANNEL_INSET_M = 0.3          # sensors are drawn this far in from the bearer end (geophones sit near the end)
-LEGEND_GAP_M = 1.0             # colour bar below the longest bearer
+PLAN_MARGIN_M = 2.0            # view bounds around the turnout
+PLAN_LABEL_ROW_M = 0.9         # labels of flagged ends above the plan, one row per kind
+PLAN_TICK_GAP_M = 0.9          # x tick labels under the longest bearer (stretched metres)
+LEGEND_GAP_M = 2.6             # colour bar below the x tick labels (stretched metres)
 LEGEND_LENGTH_M = 12.0
 LEGEND_STEPS = 24
 DEGENERATE_RANGE = 0.5         # uniform config stiffness: colour range +-50 % around it
 UNOBSERVED_ALPHA = 90          # bearer ends without a usable channel keep the prior: drawn faded
 NEAR_CROSSING_BEARERS = 3      # settlement curves drawn for the bearers nearest the crossing nose
 
+# Plot frames of each 2D view (width PLOT_WIDTH); heights fit the panels of the blueprint at
+# 1600 x 1000 px, so each plot fills its panel in the default view.
+PROFILE_H = 42.0               # stiffness profile: cess and 6ft side by side
+PASSAGE_H = 40.0
+SETTLEMENT_H = 70.0            # forecast tab: settlement (left), crossing change and Q stacked (right)
+FORECAST_SMALL_H = 34.0
+RAIL_H = 42.0                  # crossing tab: one CALIPRI plot per rail, stacked
+CROSSING_H = 42.0              # crossing tab: vertical change over trajectory
+RAILS = ("crossing_nose", "wing_rail")   # the CALIPRI rails of ProfileScan.msg, in drawing order
+
 VOID_COLOR = (230, 40, 40, 255)
 CHANGE_COLOR = (255, 150, 0, 255)
 RAIL_COLOR = (190, 190, 200, 255)
 BEARER_COLOR = (120, 120, 120, 255)
-MUTED_COLOR = (110, 110, 110, 160)
+MUTED_COLOR = (140, 140, 140, 170)
+TEXT_COLOR = (230, 230, 230, 255)
+DATE_COLOR = (120, 170, 220, 255)   # calendar dates under the MGT axis of the forecast
 # matplotlib tab:blue / tab:orange, as in the HTML report
 SIDE_COLORS = {"cess": (31, 119, 180, 255), "6ft": (255, 127, 14, 255)}
-# matplotlib tab10, for profiles (one colour per scanned section, in order of first appearance)
+# matplotlib tab10, for the bearers near the crossing in the settlement plot
 PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
            (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
 
@@ -90,6 +112,18 @@ def _pos_part(position_m: float) -> str:
     """Entity path part of a longitudinal position: ``0150mm``, ``m0100mm`` for -100 mm."""
     mm = float(position_m) * MM
     return f"{'m' if mm < 0 else ''}{abs(mm):04.0f}mm"
+
+
+def _profile_frame(side_index: int, xr: tuple[float, float], yr: tuple[float, float]) -> Frame:
+    return Frame(xr, yr, left=side_index * (PLOT_WIDTH + PLOT_GAP), height=PROFILE_H)
+
+
+def _rail_frame(k: int, yr: tuple[float, float], zr: tuple[float, float]) -> Frame:
+    return Frame(yr, zr, top=k * (RAIL_H + PLOT_GAP), height=RAIL_H)
+
+
+def _box(f: Frame) -> tuple[float, float, float, float]:
+    return (f.left, f.top, f.width, f.height)
 
 
 class TwinRecording:
@@ -131,8 +165,13 @@ class TwinRecording:
         self._forecasts = 0
         self._styled: set[str] = set()
         self._flags: dict[str, set[str]] = {"void": set(), "change": set()}
-        self._profile_keys: dict[str, int] = {}
-        self._profile_box: list[float] | None = None
+        # newest CALIPRI section per rail and position (m): (y mm, z mm); the plot of a rail is
+        # redrawn when its axis ranges grow, so every section stays on the same axes
+        self._sections: dict[str, dict[float, tuple[np.ndarray, np.ndarray]]] = {}
+        self._rail_ranges: dict[str, tuple[tuple[float, float], tuple[float, float]]] = {}
+        # the text log is temporal only: a static TextLog row would hide every later entry
+        # of the entity in the viewer, so the layout line waits for the first stamped call
+        self._pending_text: list[tuple[str, str]] = []
         k = np.asarray(turnout.trackbed_stiffness_n_per_m, dtype=float) / KN_PER_MM
         lo, hi = float(k.min()), float(k.max())
         if hi <= lo * (1 + 1e-9):
@@ -232,6 +271,10 @@ class TwinRecording:
             self._rec.set_time(SIM_TIME, timestamp=np.datetime64(int(time_ns), "ns"))
         for name, value in sequences.items():
             self._rec.set_time(name, sequence=int(value))
+        if time_ns is not None and self._pending_text:
+            pending, self._pending_text = self._pending_text, []
+            for text, level in pending:
+                self._text(text, level)
 
     def _log(self, path: str, *archetypes: Any, static: bool = False) -> None:
         self._rec.log(path, *archetypes, static=static)
@@ -242,19 +285,36 @@ class TwinRecording:
     def _text(self, text: str, level: str = "INFO") -> None:
         self._log("log", rr.TextLog(text, level=level))
 
-    def _frame(self, path: str, frame: Frame, title: str, x_label: str) -> None:
-        """Axes, grid, tick labels, title and x label of one plot frame under ``path``."""
+    def _labels(self, path: str, pos: Sequence, labels: Sequence[str], color: tuple = AXIS_COLOR,
+                static: bool = False) -> None:
+        self._log(path, rr.Points2D(np.asarray(pos, float).reshape(-1, 2), radii=0.01, colors=color,
+                                    labels=list(labels), show_labels=True), static=static)
+
+    def _frame(self, path: str, frame: Frame, x_unit: str, y_unit: str, corner: str | None = None,
+               static: bool = False, x_labels: tuple[np.ndarray, list[str]] | None = None) -> None:
+        """Axes, grid, tick labels and the units of one plot frame under ``path``.
+
+        The plot's title is the view's name; on the plot only the units of the axes (and
+        ``corner``, which of several plots this is). ``x_labels`` is a second row of x
+        labels under the ticks (the forecast's calendar dates).
+        """
         strips, pos, labels = frame.axes()
         s = frame.scale
         self._log(f"{path}/axes/frame", rr.LineStrips2D(strips, radii=PLOT_AXIS_RADIUS * s, colors=AXIS_COLOR,
-                                                        draw_order=1.0))
+                                                        draw_order=1.0), static=static)
         self._log(f"{path}/axes/grid", rr.LineStrips2D(frame.grid(), radii=0.5 * PLOT_AXIS_RADIUS * s,
-                                                       colors=GRID_COLOR, draw_order=0.5))
-        self._log(f"{path}/axes/ticks", rr.Points2D(pos, radii=0.01 * s, colors=AXIS_COLOR, labels=labels,
-                                                    show_labels=True))
-        self._log(f"{path}/axes/title", rr.Points2D([frame.title_pos(), frame.x_label_pos()], radii=0.01 * s,
-                                                    colors=(230, 230, 230, 255), labels=[title, x_label],
-                                                    show_labels=True))
+                                                       colors=GRID_COLOR, draw_order=0.5), static=static)
+        self._labels(f"{path}/axes/ticks", pos, labels, static=static)
+        x_unit_at = frame.x_unit_pos()
+        if x_labels is not None:
+            xs, texts = x_labels
+            at = frame.to_view(xs, np.full(len(xs), frame.y_range[0])) + (0.0, 1.9 * TICK_LABEL_GAP * s)
+            self._labels(f"{path}/axes/dates", at, texts, DATE_COLOR, static=static)
+            x_unit_at = x_unit_at + (0.0, 0.9 * TICK_LABEL_GAP * s)
+        units = [(x_unit_at, x_unit), (frame.y_unit_pos(), y_unit)]
+        if corner:
+            units.append((frame.corner_label_pos(), corner))
+        self._labels(f"{path}/axes/units", [p for p, _ in units], [t for _, t in units], TEXT_COLOR, static=static)
 
     def _x_range(self, *extra: np.ndarray) -> tuple[float, float]:
         xs = [np.asarray(self.turnout.bearer_x_m, dtype=float)] + [np.asarray(e, dtype=float).ravel() for e in extra]
@@ -263,7 +323,7 @@ class TwinRecording:
         return nice_range(float(x.min()), float(x.max()), 8)
 
     def _half(self, b: int, side_index: int) -> tuple[float, float]:
-        """y extent of one bearer end's half of the bearer (cess: end to track centre)."""
+        """y extent of one bearer end's half of the bearer (cess: end to track centre), in plan metres."""
         y0, y1 = self._y_cess_end, self._y_cess_end + float(self.turnout.bearer_length_m[b])
         return (y0, 0.0) if side_index == 0 else (0.0, y1)
 
@@ -271,53 +331,85 @@ class TwinRecording:
         centers, sizes = [], []
         for b, s in ends:
             y0, y1 = self._half(b, s)
-            centers.append([float(self.turnout.bearer_x_m[b]), 0.5 * (y0 + y1)])
-            sizes.append([float(self.turnout.bearer_width_m[b]) + 2 * pad, (y1 - y0) + 2 * pad])
+            centers.append([float(self.turnout.bearer_x_m[b]), 0.5 * (y0 + y1) * PLAN_Y_SCALE])
+            sizes.append([float(self.turnout.bearer_width_m[b]) + 2 * pad, (y1 - y0) * PLAN_Y_SCALE + 2 * pad])
         return np.array(centers, float).reshape(-1, 2), np.array(sizes, float).reshape(-1, 2)
+
+    def _plan_extent(self) -> tuple[float, float, float, float]:
+        """x0, x1 of the bearers and y of the cess ends and of the longest 6ft end, in the stretched plan."""
+        t = self.turnout
+        x = np.asarray(t.bearer_x_m, dtype=float)
+        x0 = float(x[0] - t.bearer_width_m[0])
+        x1 = float(x[-1] + t.bearer_width_m[-1])
+        y_top = self._y_cess_end * PLAN_Y_SCALE
+        y_bottom = (self._y_cess_end + float(np.max(t.bearer_length_m))) * PLAN_Y_SCALE
+        return x0, x1, y_top, y_bottom
+
+    def plan_bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """View ranges of the plan: the turnout, its x ticks and the colour bar."""
+        x0, x1, y_top, y_bottom = self._plan_extent()
+        return ((x0 - PLAN_MARGIN_M, x1 + PLAN_MARGIN_M),
+                (y_top - 3 * PLAN_LABEL_ROW_M - 0.8, y_bottom + LEGEND_GAP_M + 1.6))
 
     # ---------------------------------------------------------------- layout
 
     def log_layout(self) -> None:
-        """The turnout in plan (static): bearers, rails, crossing nose, sensor channels, colour bar."""
+        """The turnout in plan (static): bearers, rails, crossing nose, sensor channels, x ticks, colour bar.
+
+        Also the empty plot frames that wait for the first forecast (static, replaced by it),
+        so the forecast tab says what it is waiting for instead of "no data".
+        """
         t = self.turnout
+        S = PLAN_Y_SCALE
         with self._lock:
             self._begin(None)
             x = np.asarray(t.bearer_x_m, dtype=float)
             length = np.asarray(t.bearer_length_m, dtype=float)
-            centers = np.stack([x, self._y_cess_end + 0.5 * length], axis=1)
-            sizes = np.stack([np.asarray(t.bearer_width_m, dtype=float), length], axis=1)
+            centers = np.stack([x, (self._y_cess_end + 0.5 * length) * S], axis=1)
+            sizes = np.stack([np.asarray(t.bearer_width_m, dtype=float), length * S], axis=1)
             self._log("plan/bearers", rr.Boxes2D(centers=centers, sizes=sizes, labels=list(t.bearer_ids),
                                                  show_labels=False, colors=BEARER_COLOR, radii=OUTLINE_RADIUS_M,
                                                  draw_order=3.0), static=True)
-            x0 = float(x[0] - t.bearer_width_m[0])
-            x1 = float(x[-1] + t.bearer_width_m[-1])
-            g = 0.5 * t.rail_gauge_m
+            x0, x1, _, y_bottom = self._plan_extent()
+            g = 0.5 * t.rail_gauge_m * S
             self._log("plan/rails", rr.LineStrips2D([[[x0, -g], [x1, -g]], [[x0, g], [x1, g]]],
-                                                    labels=["cess rail", "6ft rail"], show_labels=True,
+                                                    labels=["cess rail", "6ft rail"], show_labels=False,
                                                     colors=RAIL_COLOR, radii=RAIL_RADIUS_M, draw_order=4.0),
                       static=True)
             if t.crossing is not None:
                 c = t.crossing
                 self._log("plan/crossing", rr.Points2D(
-                    [[c.nose_x_m, g], [c.transition_x_m, g]], radii=[0.12, 0.06], colors=[VOID_COLOR, RAIL_COLOR],
-                    labels=[f"crossing nose ({c.nose_bearer})", "transition"], show_labels=True, draw_order=6.0),
-                    static=True)
+                    [[c.nose_x_m, g]], radii=0.3, colors=VOID_COLOR, labels=[f"crossing nose ({c.nose_bearer})"],
+                    show_labels=False, draw_order=6.0), static=True)
+                self._labels("plan/crossing/label", [[c.nose_x_m, self._plan_extent()[2] - 3 * PLAN_LABEL_ROW_M]],
+                             [f"crossing nose ({c.nose_bearer}), x {c.nose_x_m:.1f} m"], TEXT_COLOR, static=True)
+                self._log("plan/crossing/transition", rr.Points2D(
+                    [[c.transition_x_m, g]], radii=0.12, colors=RAIL_COLOR, labels=["transition"], show_labels=False,
+                    draw_order=6.0), static=True)
             if t.channels:
                 pos, labels = [], []
                 for ch in t.channels:
                     y0, y1 = self._half(ch.bearer_index, ch.side_index)
-                    pos.append([float(x[ch.bearer_index]), y0 + CHANNEL_INSET_M if ch.side_index == 0
-                                else y1 - CHANNEL_INSET_M])
+                    pos.append([float(x[ch.bearer_index]), (y0 + CHANNEL_INSET_M if ch.side_index == 0
+                                                            else y1 - CHANNEL_INSET_M) * S])
                     labels.append(ch.id)
-                self._log("plan/channels", rr.Points2D(pos, radii=0.07, colors=(255, 255, 255, 255), labels=labels,
-                                                       show_labels=True, draw_order=5.0), static=True)
+                # the ids show on hover: 30 labels side by side would hide the plan
+                self._log("plan/channels", rr.Points2D(pos, radii=0.09, colors=(255, 255, 255, 255), labels=labels,
+                                                       show_labels=False, draw_order=5.0), static=True)
+            xt = ticks(float(x[0]), float(x[-1]), 7)
+            y_ticks = y_bottom + PLAN_TICK_GAP_M
+            self._log("plan/axis", rr.LineStrips2D([[[xx, y_bottom + 0.1], [xx, y_bottom + 0.45]] for xx in xt],
+                                                   colors=AXIS_COLOR, radii=0.04), static=True)
+            self._labels("plan/axis/ticks", [[xx, y_ticks] for xx in xt] + [[float(xt[-1]) + 5.0, y_ticks]],
+                         [fmt(v) for v in xt] + ["x along the turnout, m"], static=True)
             self._log_legend()
             for ch in t.channels:
                 self._scalar_style(f"stiffness/{ch.id}", f"{ch.id}, kN/mm", SIDE_COLORS.get(ch.side))
                 self._scalar_style(f"displacement/{ch.id}", f"{ch.id}, mm", SIDE_COLORS.get(ch.side))
-            self._log("log", rr.TextLog(f"turnout {t.name}: {t.n_bearers} bearers, {len(t.channels)} channels, "
-                                        f"stiffness colour range {self.stiffness_range_kn_per_mm[0]:.1f}-"
-                                        f"{self.stiffness_range_kn_per_mm[1]:.1f} kN/mm", level="INFO"), static=True)
+            self._pending_text.append((f"turnout {t.name}: {t.n_bearers} bearers, {len(t.channels)} channels, "
+                                       f"stiffness colour range {self.stiffness_range_kn_per_mm[0]:.1f}-"
+                                       f"{self.stiffness_range_kn_per_mm[1]:.1f} kN/mm", "INFO"))
+            self._log_forecast_pending()
 
     def _scalar_style(self, path: str, name: str, color: tuple | None) -> None:
         if path in self._styled:
@@ -325,22 +417,23 @@ class TwinRecording:
         self._styled.add(path)
         kw = {"colors": [color]} if color else {}
         self._log(path, rr.SeriesLines(names=name, **kw), static=True)
-        self._log(path, rr.SeriesPoints(names=name, marker_sizes=2.0, **kw), static=True)
+        self._log(path, rr.SeriesPoints(names=name, marker_sizes=3.0, **kw), static=True)
 
     def _log_legend(self) -> None:
         lo, hi = self.stiffness_range_kn_per_mm
-        x0 = float(self.turnout.bearer_x_m[0])
-        y = self._y_cess_end + float(np.max(self.turnout.bearer_length_m)) + LEGEND_GAP_M
+        x0, _, _, y_bottom = self._plan_extent()
+        y = y_bottom + LEGEND_GAP_M
         edges = np.linspace(x0, x0 + LEGEND_LENGTH_M, LEGEND_STEPS + 1)
         values = np.linspace(lo, hi, LEGEND_STEPS)
         strips = [[[edges[i], y], [edges[i + 1], y]] for i in range(LEGEND_STEPS)]
         colors = colormap(values, lo, hi)
-        self._log("plan/legend/colour_bar", rr.LineStrips2D(strips, colors=colors, radii=0.15), static=True)
-        self._log("plan/legend/labels", rr.Points2D(
-            [[edges[0], y + 0.45], [edges[-1], y + 0.45], [edges[-1] + 6.0, y], [edges[-1] + 14.0, y]],
-            radii=[0.01, 0.01, 0.15, 0.15], colors=[AXIS_COLOR, AXIS_COLOR, VOID_COLOR, CHANGE_COLOR],
-            labels=[f"{lo:.1f} kN/mm", f"{hi:.1f} kN/mm trackbed stiffness", "void suspected", "change flagged"],
-            show_labels=True), static=True)
+        self._log("plan/legend/colour_bar", rr.LineStrips2D(strips, colors=colors, radii=0.3), static=True)
+        self._log("plan/legend/marks", rr.Boxes2D(centers=[[edges[-1] + 16.0, y], [edges[-1] + 31.0, y]],
+                                                  sizes=[[1.0, 1.0], [1.0, 1.0]], colors=[VOID_COLOR, CHANGE_COLOR],
+                                                  radii=0.06), static=True)
+        self._labels("plan/legend/labels",
+                     [[edges[0] - 1.5, y], [edges[-1] + 4.0, y], [edges[-1] + 20.0, y], [edges[-1] + 35.0, y]],
+                     [f"{lo:.1f}", f"{hi:.1f} kN/mm", "void suspected", "change flagged"], static=True)
 
     # ------------------------------------------------------------- stiffness
 
@@ -350,7 +443,7 @@ class TwinRecording:
         """One stiffness estimate (one entry per bearer end, as in StiffnessEstimate.msg).
 
         Colours the plan's bearer ends, marks voids and flagged changes, redraws the
-        stiffness profile (kN/mm vs x, +-2 sigma) and adds the scalars
+        stiffness profile (kN/mm vs x, +-2 sigma band) and adds the scalars
         ``stiffness/<end>`` of every instrumented or observed end.
 
         Raises
@@ -380,35 +473,39 @@ class TwinRecording:
             # plan: each bearer end as a thick bar of its half, coloured by stiffness
             lo, hi = self.stiffness_range_kn_per_mm
             rgb = colormap(k, lo, hi)
-            strips, colors, radii, labels, plan_ends, voids, changes = [], [], [], [], [], [], []
+            strips, colors, radii, labels, voids, changes = [], [], [], [], [], []
             for i in range(n):
                 b = index.get(ids[i])
                 if b is None:
                     continue   # not a bearer of this layout (approach track): profile only
                 w = 0.5 * float(self.turnout.bearer_width_m[b])
-                y0, y1 = self._half(b, side_idx[i])
+                y0, y1 = (v * PLAN_Y_SCALE for v in self._half(b, side_idx[i]))
                 xb = float(self.turnout.bearer_x_m[b])
                 # the bar's round caps add its radius at both ends: shorten by it
                 strips.append([[xb, y0 + w], [xb, max(y0 + w, y1 - w)]])
                 colors.append((*rgb[i], 255 if obs[i] else UNOBSERVED_ALPHA))
                 radii.append(w)
                 labels.append(f"{ends[i]} {k[i]:.1f} kN/mm")
-                plan_ends.append((b, side_idx[i]))
                 if void[i]:
                     voids.append((i, (b, side_idx[i])))
                 if change[i]:
                     changes.append((i, (b, side_idx[i])))
             self._log("plan/stiffness", rr.LineStrips2D(strips, colors=colors, radii=radii, labels=labels,
                                                         show_labels=False, draw_order=2.0))
-            for name, marked, color, pad, text in (("voids", voids, VOID_COLOR, 0.06, "void?"),
-                                                   ("changes", changes, CHANGE_COLOR, 0.12, "changed")):
+            _, _, y_top, _ = self._plan_extent()
+            for row, (name, marked, color, pad, text) in enumerate((
+                    ("voids", voids, VOID_COLOR, 0.08, "void?"), ("changes", changes, CHANGE_COLOR, 0.2, "changed"))):
                 if marked:
                     c, s = self._half_boxes([e for _, e in marked], pad)
-                    self._log(f"plan/{name}", rr.Boxes2D(centers=c, sizes=s, colors=color, radii=0.03,
+                    self._log(f"plan/{name}", rr.Boxes2D(centers=c, sizes=s, colors=color, radii=0.05,
                                                          labels=[f"{ends[i]} {text}" for i, _ in marked],
-                                                         show_labels=True, draw_order=7.0))
+                                                         show_labels=False, draw_order=7.0))
+                    # the labels above the plan, one row per kind: on the boxes they would wrap
+                    self._labels(f"plan/{name}/labels", [[cx, y_top - PLAN_LABEL_ROW_M * (1 + row)] for cx, _ in c],
+                                 [f"{ends[i]} {text}" for i, _ in marked], color)
                 else:
                     self._clear(f"plan/{name}")
+                    self._clear(f"plan/{name}/labels")
             self._log_stiffness_profile(x, k, sd, obs, void, side_idx, ends)
             for i in range(n):
                 if obs[i] or ends[i] in self._channel_ids():
@@ -434,37 +531,46 @@ class TwinRecording:
 
     def _log_stiffness_profile(self, x, k, sd, obs, void, side_idx, ends) -> None:
         cfg_k = np.asarray(self.turnout.trackbed_stiffness_n_per_m, dtype=float) / KN_PER_MM
-        top = np.nanmax(np.concatenate([cfg_k.ravel(), k + 2 * sd])) if k.size else float(cfg_k.max())
-        yr = nice_range(0.0, float(top))
+        hi = k + 2 * sd
+        top = float(np.nanmax(np.concatenate([cfg_k.ravel(), hi[np.isfinite(hi)]]))) if k.size else float(cfg_k.max())
+        yr = nice_range(0.0, top)
         xr = self._x_range(x)
+        spacing = float(np.median(np.diff(np.sort(np.asarray(self.turnout.bearer_x_m, float))))) \
+            if self.turnout.n_bearers > 1 else 1.0
         for s, side in enumerate(SIDES):
             root = f"stiffness_profile/{side}"
-            f = Frame(xr, yr, top=s * (PLOT_HEIGHT + PLOT_GAP))
-            self._frame(root, f, f"trackbed stiffness, kN/mm: {side}", "x along the turnout, m")
+            f = _profile_frame(s, xr, yr)
+            self._frame(root, f, "x along the turnout, m", "kN/mm", corner=side)
             self._log(f"{root}/config", rr.LineStrips2D([f.to_view(self.turnout.bearer_x_m, cfg_k[:, s])],
                                                         colors=MUTED_COLOR, radii=PLOT_AXIS_RADIUS,
                                                         labels=["config"], show_labels=False, draw_order=2.0))
             m = side_idx == s
             if not m.any():
-                for part in ("estimate", "two_sigma", "voids"):
+                for part in ("estimate", "points", "two_sigma", "voids"):
                     self._clear(f"{root}/{part}")
                 continue
-            xs, ks, sds, os_, vs = x[m], k[m], sd[m], obs[m], void[m]
+            order = np.argsort(x[m], kind="stable")
+            xs, ks, sds, os_, vs = (a[m][order] for a in (x, k, sd, obs, void))
             names = [e for e, keep in zip(ends, m) if keep]
+            names = [names[i] for i in order]
             color = SIDE_COLORS[side]
             pts = f.to_view(xs, ks)
-            self._log(f"{root}/estimate", rr.Points2D(
-                pts, colors=[color if o else MUTED_COLOR for o in os_],
-                radii=[PLOT_POINT_RADIUS if o else 0.5 * PLOT_POINT_RADIUS for o in os_],
-                labels=[f"{e} {kk:.1f} +- {2 * ss:.1f} kN/mm" for e, kk, ss in zip(names, ks, sds)],
-                show_labels=False, draw_order=5.0))
-            bars = [f.to_view([xx, xx], [max(kk - 2 * ss, yr[0]), min(kk + 2 * ss, yr[1])])
-                    for xx, kk, ss in zip(xs, ks, sds)]
-            self._log(f"{root}/two_sigma", rr.LineStrips2D(bars, colors=[color if o else MUTED_COLOR for o in os_],
-                                                           radii=PLOT_LINE_RADIUS, draw_order=4.0))
+            self._log(f"{root}/estimate", rr.LineStrips2D([pts], colors=color, radii=PLOT_LINE_RADIUS,
+                                                          draw_order=5.0))
+            self._log(f"{root}/points", rr.Points2D(
+                pts[os_], colors=color, radii=PLOT_POINT_RADIUS * 0.8,
+                labels=[f"{e} {kk:.1f} +- {2 * ss:.1f} kN/mm" for e, kk, ss, o in zip(names, ks, sds, os_) if o],
+                show_labels=False, draw_order=6.0))
+            # the +-2 sigma band: one bar per bearer, as wide as the bearer spacing (rerun 2D
+            # has no filled polygons), so the bars join into a band
+            width = 0.45 * spacing / (xr[1] - xr[0]) * f.width
+            bars = [f.to_view([xx, xx], f.clip_y([kk - 2 * ss, kk + 2 * ss])) for xx, kk, ss in zip(xs, ks, sds)]
+            self._log(f"{root}/two_sigma", rr.LineStrips2D(bars, colors=(*color[:3], 70), radii=width,
+                                                           draw_order=4.0))
             if vs.any():
-                self._log(f"{root}/voids", rr.Points2D(pts[vs], radii=2.2 * PLOT_POINT_RADIUS, colors=VOID_COLOR,
-                                                       labels=[f"{e} void?" for e, v in zip(names, vs) if v],
+                self._log(f"{root}/voids", rr.Points2D(pts[vs], radii=1.8 * PLOT_POINT_RADIUS, colors=VOID_COLOR,
+                                                       labels=[f"{e.rsplit('-', 1)[0]} void?"
+                                                               for e, v in zip(names, vs) if v],
                                                        show_labels=True, draw_order=3.0))
             else:
                 self._clear(f"{root}/voids")
@@ -525,9 +631,8 @@ class TwinRecording:
     def _log_passage_plot(self, passage_id, kmh, ids, xs, ok, status, d_mm, mean, a) -> None:
         root = "passage/displacement"
         top = float(np.nanmax(d_mm)) if np.isfinite(d_mm).any() else 1.0
-        f = Frame(self._x_range(xs), nice_range(0.0, top))
-        self._frame(root, f, f"bearer displacement, mm (peak-to-trough): passage {passage_id}, {kmh:.1f} km/h",
-                    "x along the turnout, m")
+        f = Frame(self._x_range(xs), nice_range(0.0, top), height=PASSAGE_H)
+        self._frame(root, f, "x along the turnout, m", "mm", corner=f"{kmh:.0f} km/h")
         fin = np.isfinite(d_mm)
         if fin.any():
             ci, ai = np.nonzero(fin)
@@ -556,34 +661,48 @@ class TwinRecording:
     # ------------------------------------------------------ profiles, crossing
 
     def log_profile(self, time_ns: int, rail: str, position_m: float, y_m, z_m) -> str:
-        """One CALIPRI section as a line strip (lateral y, vertical z, mm, z up); returns its entity path.
+        """One CALIPRI section (lateral y, vertical z, mm, z up); returns its entity path.
 
         Each rail and position has its own entity (``profiles/<rail>/<position>``), so a
-        new scan of a section replaces the previous one at later times.
+        new scan of a section replaces the previous one at later times. Each rail is one
+        plot, its sections coloured by position (viridis: dark near the nose tip); when
+        a section widens the plot's ranges, the rail's sections are redrawn on the new axes.
         """
         y = np.asarray(y_m, dtype=float).ravel() * MM
         z = np.asarray(z_m, dtype=float).ravel() * MM
         if y.shape != z.shape:
             raise VizError(f"y_m and z_m: expected the same length, got {y.size} and {z.size}")
-        path = f"profiles/{_part(rail)}/{_pos_part(position_m)}"
+        part = _part(rail)
+        path = f"profiles/{part}/{_pos_part(position_m)}"
         with self._lock:
             self._begin(time_ns)
             fin = np.isfinite(y) & np.isfinite(z)
-            key = self._profile_keys.setdefault(path, len(self._profile_keys))
-            if fin.any():
-                box = [float(y[fin].min()), float(y[fin].max()), float(z[fin].min()), float(z[fin].max())]
-                b = self._profile_box
-                self._profile_box = box if b is None else [min(b[0], box[0]), max(b[1], box[1]),
-                                                           min(b[2], box[2]), max(b[3], box[3])]
-            label = f"{rail} at {float(position_m) * MM:.0f} mm"
-            # 1 view unit = 1 mm, z flipped: the drawing keeps the rail's shape and never moves
-            f0 = Frame.equal((0.0, 1.0), (0.0, 1.0))
-            self._log(path, rr.LineStrips2D([f0.to_view(y[fin], z[fin])], labels=[label], show_labels=False,
-                                            colors=PALETTE[key % len(PALETTE)], radii=0.12, draw_order=5.0))
-            if self._profile_box is not None:
-                y0, y1, z0, z1 = self._profile_box
-                frame = Frame.equal(nice_range(y0, y1), nice_range(z0, z1))
-                self._frame("profiles/frame", frame, "rail profiles (CALIPRI), z, mm", "lateral y, mm")
+            sections = self._sections.setdefault(part, {})
+            sections[float(position_m)] = (y[fin], z[fin])
+            ys = np.concatenate([v[0] for v in sections.values()] + [np.zeros(0)])
+            zs = np.concatenate([v[1] for v in sections.values()] + [np.zeros(0)])
+            ranges = ((nice_range(float(ys.min()), float(ys.max())), nice_range(float(zs.min()), float(zs.max())))
+                      if ys.size else ((0.0, 1.0), (0.0, 1.0)))
+            redraw = ranges != self._rail_ranges.get(part)
+            self._rail_ranges[part] = ranges
+            order = RAILS.index(part) if part in RAILS else len(RAILS) + sorted(
+                r for r in self._sections if r not in RAILS).index(part)
+            f = _rail_frame(order, *ranges)
+            positions = sorted(sections)
+            p_lo, p_hi = positions[0], positions[-1]
+            colors = colormap(np.array(positions), p_lo, p_hi if p_hi > p_lo else p_lo + 1.0)
+            for pos, rgb in zip(positions, colors):
+                if not (redraw or pos == float(position_m)):
+                    continue
+                yy, zz = sections[pos]
+                self._log(f"profiles/{part}/{_pos_part(pos)}", rr.LineStrips2D(
+                    [f.to_view(yy, zz)], labels=[f"{rail} at {pos * MM:.0f} mm"], show_labels=False,
+                    colors=tuple(int(c) for c in rgb), radii=0.25, draw_order=5.0))
+            exaggeration = (f.height / (ranges[1][1] - ranges[1][0])) / (f.width / (ranges[0][1] - ranges[0][0]))
+            where = (f"{p_lo * MM:.0f} mm (dark) to {p_hi * MM:.0f} mm (yellow)" if p_hi > p_lo
+                     else f"{p_lo * MM:.0f} mm")
+            self._frame(f"profiles/{part}/frame", f, "lateral y, mm", f"z, mm (x{exaggeration:.1f} vertical)",
+                        corner=f"{str(rail).replace('_', ' ')}: {where} from the nose tip")
             return path
 
     def log_crossing(self, time_ns: int, section_position_m, vertical_change_m, dip_depth_m: float,
@@ -601,9 +720,9 @@ class TwinRecording:
             lo = float(np.nanmin(v)) if fin.any() else -1.0
             hi = float(np.nanmax(v)) if fin.any() else 0.0
             f = Frame(nice_range(float(p.min()) if p.size else 0.0, float(p.max()) if p.size else 1.0),
-                      nice_range(lo, hi, include_zero=True))
-            self._frame("crossing/change", f, "vertical change vs reference scan, mm (negative: lowered)",
-                        "position from the crossing nose tip, m")
+                      nice_range(lo, hi, include_zero=True), height=CROSSING_H)
+            self._frame("crossing/change", f, "from the nose tip, m", "vertical change, mm",
+                        corner="vs reference scan")
             if fin.any():
                 self._log("crossing/change/sections", rr.Points2D(
                     f.to_view(p[fin], v[fin]), radii=PLOT_POINT_RADIUS, colors=SIDE_COLORS["6ft"],
@@ -614,10 +733,9 @@ class TwinRecording:
             tf = np.isfinite(tx) & np.isfinite(tz)
             g = Frame(nice_range(float(tx[tf].min()) if tf.any() else 0.0, float(tx[tf].max()) if tf.any() else 1.0),
                       nice_range(float(tz[tf].min()) if tf.any() else -1.0, float(tz[tf].max()) if tf.any() else 0.0),
-                      top=PLOT_HEIGHT + PLOT_GAP)
-            title = (f"wheel trajectory over wing rail and nose, z, mm: equivalent dip {float(dip_depth_m) * MM:.2f} mm"
-                     f" over {float(dip_length_m):.2f} m")
-            self._frame("crossing/trajectory", g, title, "position from the crossing nose tip, m")
+                      top=CROSSING_H + PLOT_GAP, height=CROSSING_H)
+            self._frame("crossing/trajectory", g, "from the nose tip, m", "wheel z, mm",
+                        corner=f"dip {float(dip_depth_m) * MM:.2f} mm over {float(dip_length_m):.2f} m")
             if tf.any():
                 self._log("crossing/trajectory/wheel", rr.LineStrips2D([g.to_view(tx[tf], tz[tf])],
                                                                        radii=PLOT_LINE_RADIUS, colors=(44, 160, 44),
@@ -636,14 +754,27 @@ class TwinRecording:
 
     # -------------------------------------------------------------- forecast
 
+    def _log_forecast_pending(self) -> None:
+        text = "waiting for the first forecast (it follows the first stiffness estimate)"
+        for root, box in (("forecast/settlement", (0.0, 0.0, PLOT_WIDTH, SETTLEMENT_H)),
+                          ("forecast/crossing", (0.0, 0.0, PLOT_WIDTH, FORECAST_SMALL_H))):
+            self._labels(f"{root}/pending", [[box[0] + 0.5 * box[2], box[1] + 0.5 * box[3]]], [text], TEXT_COLOR,
+                         static=True)
+        self._log("forecast/summary", rr.TextDocument(f"**No forecast yet**: {text}.", media_type="text/markdown"),
+                  static=True)
+
     def log_forecast(self, time_ns: int, mgt, bearer_ids: Sequence[str], bearer_x_m, settlement_m,
                      settlement_p05_m, settlement_p95_m, crossing_change_m, crossing_change_p05_m,
-                     crossing_change_p95_m, peak_contact_force_n) -> int:
-        """One forecast: settlement and crossing curves with bands vs MGT, Q vs MGT, horizon scalars.
+                     crossing_change_p95_m, peak_contact_force_n, days=None) -> int:
+        """One forecast: settlement and crossing curves with bands vs MGT, Q vs MGT, summary, horizon scalars.
 
         Settlement arrays are (S, B) (steps x bearers); the flat bearer-major layout of
-        Forecast.msg (index ``b * S + s``) is accepted. Each call replaces the curves
-        drawn by the previous one and increments the ``forecast`` timeline; returns the run index.
+        Forecast.msg (index ``b * S + s``) is accepted. ``days`` (calendar days from the
+        forecast's stamp at each step, Forecast.msg) adds the dates under the MGT axis.
+        The curves are static: each call replaces the previous forecast's, and they show
+        whatever the time cursor; the horizon values are also kept over time
+        (``forecast_horizon/*`` at the stamp, on the ``forecast`` timeline the run index,
+        which is returned).
 
         Raises
         ------
@@ -661,6 +792,7 @@ class TwinRecording:
             ("crossing_change_m", crossing_change_m), ("crossing_change_p05_m", crossing_change_p05_m),
             ("crossing_change_p95_m", crossing_change_p95_m)))
         q = _vec("peak_contact_force_n", peak_contact_force_n, s_n) * KN
+        d = None if days is None or np.size(days) == 0 else _vec("days", days, s_n)
         with self._lock:
             self._forecasts += 1
             run = self._forecasts
@@ -669,12 +801,17 @@ class TwinRecording:
                 self._text("forecast: no steps", "WARN")
                 return run
             xr = nice_range(float(m.min()), float(m.max()))
-            j_max = self._log_settlement(m, xr, ids, bx, st, lo, hi)
-            self._log_band("forecast/crossing/change", Frame(xr, nice_range(0.0, _top(ch, cc), include_zero=True)),
-                           m, cc, cl, ch, "crossing geometry change, mm (median, 5-95 %)", (214, 39, 40))
+            dates = _date_labels(xr, m, d, time_ns)
+            j_max = self._log_settlement(m, xr, ids, bx, st, lo, hi, dates)
+            self._log_band("forecast/crossing/change",
+                           Frame(xr, nice_range(0.0, _top(ch, cc), include_zero=True), height=FORECAST_SMALL_H),
+                           m, cc, cl, ch, "crossing change, mm", "median, 5-95 %", (214, 39, 40), dates)
             self._log_band("forecast/crossing/contact_force",
-                           Frame(xr, nice_range(0.0, _top(q)), top=PLOT_HEIGHT + PLOT_GAP),
-                           m, q, None, None, "peak wheel-rail force Q (250 Hz), kN", (148, 103, 189))
+                           Frame(xr, nice_range(0.0, _top(q)), top=FORECAST_SMALL_H + PLOT_GAP,
+                                 height=FORECAST_SMALL_H),
+                           m, q, None, None, "peak Q, kN", "250 Hz", (148, 103, 189), dates)
+            for root in ("forecast/settlement", "forecast/crossing"):
+                self._log(f"{root}/pending", rr.Points2D(np.zeros((0, 2))), static=True)
             final = st[-1]
             if b_n and np.isfinite(final).any():
                 self._scalar_style("forecast_horizon/max_settlement_mm", "max settlement at horizon, mm", None)
@@ -689,36 +826,40 @@ class TwinRecording:
                      else "no settlement")
             self._text(f"forecast {run}: {m[0]:.2f}-{m[-1]:.2f} MGT in {s_n} steps, {worst}, crossing change "
                        f"{cc[-1]:.2f} mm ({cl[-1]:.2f}-{ch[-1]:.2f}), Q {q[0]:.0f} -> {q[-1]:.0f} kN")
+            self._log("forecast/summary", rr.TextDocument(_forecast_summary(
+                run, time_ns, m, d, ids, final, lo[-1], hi[-1], j_max, cc, cl, ch, q), media_type="text/markdown"),
+                static=True)
             return run
 
-    def _log_settlement(self, m, xr, ids, bx, st, lo, hi) -> int | None:
+    def _log_settlement(self, m, xr, ids, bx, st, lo, hi, dates) -> int | None:
         root = "forecast/settlement"
-        f = Frame(xr, nice_range(0.0, _top(hi, st), include_zero=True))
-        self._frame(root, f, "bearer settlement, mm (grey: every bearer; median and 5-95 % band)",
-                    "traffic, MGT")
+        f = Frame(xr, nice_range(0.0, _top(hi, st), include_zero=True), height=SETTLEMENT_H)
+        self._frame(root, f, "traffic, MGT", "settlement, mm", static=True, x_labels=dates,
+                    corner="grey: every bearer")
         final = st[-1]
+        empty = rr.LineStrips2D(np.zeros((0, 0, 2)))
         if not ids or not np.isfinite(final).any():
             for part in ("bearers", "max", "max_band", "near_crossing"):
-                self._clear(f"{root}/{part}")
+                self._log(f"{root}/{part}", empty, static=True)
             return None
         self._log(f"{root}/bearers", rr.LineStrips2D([f.to_view(m, st[:, j]) for j in range(len(ids))],
                                                      labels=ids, show_labels=False, colors=MUTED_COLOR,
-                                                     radii=0.5 * PLOT_AXIS_RADIUS, draw_order=2.0))
+                                                     radii=0.5 * PLOT_AXIS_RADIUS, draw_order=2.0), static=True)
         j = int(np.nanargmax(final))
         self._log(f"{root}/max", rr.LineStrips2D([f.to_view(m, st[:, j])], labels=[f"{ids[j]} (max)"],
                                                  show_labels=True, colors=VOID_COLOR, radii=PLOT_LINE_RADIUS,
-                                                 draw_order=5.0))
+                                                 draw_order=5.0), static=True)
         self._log(f"{root}/max_band", rr.LineStrips2D(_band_strips(f, m, lo[:, j], hi[:, j]),
-                                                      colors=(230, 40, 40, 110), radii=0.5 * PLOT_AXIS_RADIUS,
-                                                      draw_order=4.0))
-        near = self._near_crossing(bx)
+                                                      colors=(230, 40, 40, 80), radii=_band_radius(f, m),
+                                                      draw_order=4.0), static=True)
+        near = [i for i in self._near_crossing(bx) if i != j]
         if near:
             self._log(f"{root}/near_crossing", rr.LineStrips2D(
                 [f.to_view(m, st[:, i]) for i in near], labels=[f"{ids[i]} (crossing)" for i in near],
-                show_labels=True, colors=[PALETTE[(2 + n) % len(PALETTE)] for n in range(len(near))],
-                radii=0.6 * PLOT_LINE_RADIUS, draw_order=3.0))
+                show_labels=False, colors=[PALETTE[(2 + n) % len(PALETTE)] for n in range(len(near))],
+                radii=0.6 * PLOT_LINE_RADIUS, draw_order=3.0), static=True)
         else:
-            self._clear(f"{root}/near_crossing")
+            self._log(f"{root}/near_crossing", empty, static=True)
         return j
 
     def _near_crossing(self, bx: np.ndarray) -> list[int]:
@@ -727,54 +868,82 @@ class TwinRecording:
             return []
         return sorted(np.argsort(np.abs(bx - c.nose_x_m), kind="stable")[:NEAR_CROSSING_BEARERS].tolist())
 
-    def _log_band(self, root: str, f: Frame, m, med, lo, hi, title: str, color: tuple) -> None:
-        self._frame(root, f, title, "traffic, MGT")
+    def _log_band(self, root: str, f: Frame, m, med, lo, hi, y_unit: str, corner: str, color: tuple,
+                  dates) -> None:
+        self._frame(root, f, "traffic, MGT", y_unit, corner=corner, static=True, x_labels=dates)
         fin = np.isfinite(med)
         self._log(f"{root}/median", rr.LineStrips2D([f.to_view(m[fin], med[fin])], colors=color,
-                                                    radii=PLOT_LINE_RADIUS, draw_order=5.0))
+                                                    radii=PLOT_LINE_RADIUS, draw_order=5.0), static=True)
         if lo is not None and hi is not None:
-            self._log(f"{root}/band", rr.LineStrips2D(_band_strips(f, m, lo, hi), colors=(*color, 110),
-                                                      radii=0.5 * PLOT_AXIS_RADIUS, draw_order=4.0))
+            self._log(f"{root}/band", rr.LineStrips2D(_band_strips(f, m, lo, hi), colors=(*color, 80),
+                                                      radii=_band_radius(f, m), draw_order=4.0), static=True)
 
     # ------------------------------------------------------------- blueprint
 
     def blueprint(self) -> rrb.Blueprint:
-        """The layout an engineer opens: trackbed, forecast and crossing tabs above the text log."""
+        """The layout an engineer opens: trackbed, forecast and crossing tabs above the text log.
+
+        Each 2D view's bounds are its plot frames (or the plan), so what it draws fills the
+        panel; the time series show the whole campaign (the default, whole-timeline range);
+        the time panel follows the newest data and the side panels start collapsed.
+        """
+        def bounds(*boxes):
+            x, y = view_bounds(*boxes)
+            return rrb.VisualBounds2D(x_range=x, y_range=y)
+
+        px, py = self.plan_bounds()
+        no_legend = rrb.PlotLegend(visible=False)
+        # the whole campaign: the default x range of a time series is a window around the cursor
+        campaign = rrb.TimeAxis(view_range=rr.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
+                                                        end=rrb.TimeRangeBoundary.infinite()))
+
+        def series(origin: str, name: str, legend: bool = False) -> rrb.TimeSeriesView:
+            return rrb.TimeSeriesView(origin=origin, name=name, axis_x=campaign,
+                                      plot_legend=None if legend else no_legend)
+
+        profile = bounds(*(_box(_profile_frame(s, (0, 1), (0, 1))) for s in range(len(SIDES))))
         trackbed = rrb.Vertical(
+            rrb.Spatial2DView(origin="plan", name=f"Turnout plan: trackbed stiffness per bearer end, kN/mm "
+                                                  f"(across the track x{PLAN_Y_SCALE:g})",
+                              visual_bounds=rrb.VisualBounds2D(x_range=px, y_range=py)),
             rrb.Horizontal(
-                rrb.Spatial2DView(origin="plan", name="Turnout plan: trackbed stiffness per bearer end"),
-                rrb.Spatial2DView(origin="stiffness_profile", name="Stiffness profile, kN/mm (+-2 sigma)"),
-                column_shares=[3, 2]),
+                rrb.Spatial2DView(origin="stiffness_profile", name="Stiffness profile, kN/mm vs x, m "
+                                                                   "(band: +-2 sigma; grey: config)",
+                                  visual_bounds=profile),
+                rrb.Spatial2DView(origin="passage", name="Last passage: displacement per channel, mm vs x, m",
+                                  visual_bounds=bounds((0.0, 0.0, PLOT_WIDTH, PASSAGE_H))),
+                column_shares=[5, 2]),
             rrb.Horizontal(
-                rrb.TimeSeriesView(origin="stiffness", name="Stiffness per instrumented bearer end, kN/mm"),
-                rrb.TimeSeriesView(origin="displacement", name="Bearer displacement per passage, mm"),
+                series("stiffness", "Stiffness per instrumented bearer end, kN/mm (blue: cess, orange: 6ft)"),
+                series("displacement", "Bearer displacement per passage, mm"),
                 rrb.Vertical(
-                    rrb.Spatial2DView(origin="passage", name="Last passage: displacement vs x, mm"),
-                    rrb.TimeSeriesView(origin="trains", name="Train speed, km/h"),
-                    rrb.TimeSeriesView(origin="stiffness_fit", name="Calibrated model vs measured displacement, %"),
-                    row_shares=[2, 1, 1]),
+                    series("trains", "Train speed, km/h"),
+                    series("stiffness_fit", "Model vs measured displacement, %")),
             ),
-            row_shares=[1, 1], name="Trackbed")
+            row_shares=[3, 3, 3], name="Trackbed")
         forecast = rrb.Horizontal(
-            rrb.Spatial2DView(origin="forecast/settlement", name="Settlement forecast, mm vs MGT"),
-            rrb.Spatial2DView(origin="forecast/crossing", name="Crossing change, mm, and peak Q, kN, vs MGT"),
+            rrb.Spatial2DView(origin="forecast/settlement", name="Settlement forecast per bearer, mm vs traffic, "
+                                                                 "MGT (band: 5-95 %)",
+                              visual_bounds=bounds((0.0, 0.0, PLOT_WIDTH, SETTLEMENT_H))),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="forecast_horizon", contents=["$origin/max_settlement_mm",
-                                                                        "$origin/crossing_change_mm"],
-                                   name="At the forecast horizon, mm"),
-                rrb.TimeSeriesView(origin="forecast_horizon", contents=["$origin/peak_contact_force_kn"],
-                                   name="Q at the forecast horizon, kN")),
-            column_shares=[2, 2, 1], name="Forecast")
+                rrb.Spatial2DView(origin="forecast/crossing", name="Crossing change, mm, and peak Q, kN, vs MGT",
+                                  visual_bounds=bounds((0.0, 0.0, PLOT_WIDTH, 2 * FORECAST_SMALL_H + PLOT_GAP))),
+                rrb.TextDocumentView(origin="forecast/summary", name="Forecast at the horizon"),
+                row_shares=[3, 1]),
+            column_shares=[3, 2], name="Forecast")
+        rails = bounds(*(_box(_rail_frame(k, (0, 1), (0, 1))) for k in range(len(RAILS))))
         crossing = rrb.Horizontal(
-            rrb.Spatial2DView(origin="profiles", name="Rail profiles (CALIPRI), mm"),
-            rrb.Spatial2DView(origin="crossing", name="Crossing geometry"),
-            rrb.TimeSeriesView(origin="crossing_state", name="Crossing state, mm"),
+            rrb.Spatial2DView(origin="profiles", name="Rail profiles (CALIPRI), z vs lateral y, mm", visual_bounds=rails),
+            rrb.Spatial2DView(origin="crossing", name="Crossing geometry: change vs reference, wheel trajectory",
+                              visual_bounds=bounds((0.0, 0.0, PLOT_WIDTH, 2 * CROSSING_H + PLOT_GAP))),
+            series("crossing_state", "Crossing state, mm", legend=True),
             column_shares=[2, 2, 1], name="Crossing")
         return rrb.Blueprint(
             rrb.Vertical(rrb.Tabs(trackbed, forecast, crossing, active_tab=0),
-                         rrb.TextLogView(origin="log", name="Log"), row_shares=[5, 1]),
-            rrb.TimePanel(timeline=SIM_TIME),
-            collapse_panels=False)
+                         rrb.TextLogView(origin="log", name="Log"), row_shares=[6, 1]),
+            rrb.BlueprintPanel(state="collapsed"),
+            rrb.SelectionPanel(state="collapsed"),
+            rrb.TimePanel(timeline=SIM_TIME, state="collapsed", play_state="following"))
 
 
 # ------------------------------------------------------------------ helpers
@@ -804,14 +973,104 @@ def _top(*arrays: np.ndarray) -> float:
 
 
 def _band_strips(f: Frame, m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> list[np.ndarray]:
-    """A band as its two edges plus a vertical hatch at every step (rerun 2D has no filled polygons)."""
+    """A band as vertical bars from its lower to its upper edge, on a fine grid of x (rerun 2D has no
+    filled polygons): the bars, as wide as the grid step (:func:`_band_radius`), join into a filled band."""
     fin = np.isfinite(lo) & np.isfinite(hi)
-    strips = [f.to_view(m[fin], lo[fin]), f.to_view(m[fin], hi[fin])]
-    strips += [f.to_view([mm, mm], [a, b]) for mm, a, b in zip(m[fin], lo[fin], hi[fin])]
-    return strips
+    if fin.sum() < 2:
+        return [f.to_view([mm, mm], [a, b]) for mm, a, b in zip(m[fin], lo[fin], hi[fin])]
+    xs = np.linspace(float(m[fin][0]), float(m[fin][-1]), BAND_BARS)
+    a, b = np.interp(xs, m[fin], lo[fin]), np.interp(xs, m[fin], hi[fin])
+    return [f.to_view([x, x], [aa, bb]) for x, aa, bb in zip(xs, a, b)]
 
+
+BAND_BARS = 160
+
+
+def _band_radius(f: Frame, m: np.ndarray) -> float:
+    span = float(np.nanmax(m) - np.nanmin(m)) if np.size(m) > 1 else 0.0
+    if span <= 0:
+        return PLOT_LINE_RADIUS
+    return 0.5 * f.width * span / (f.x_range[1] - f.x_range[0]) / (BAND_BARS - 1)
+
+
+def _date_labels(xr: tuple[float, float], m: np.ndarray, days: np.ndarray | None,
+                 time_ns: int) -> tuple[np.ndarray, list[str]] | None:
+    """Calendar dates under the MGT ticks (interpolated from the forecast's days), or None without days."""
+    if days is None or m.size < 2 or not np.all(np.isfinite(days)):
+        return None
+    xt = ticks(*xr)
+    xt = xt[(xt >= m.min()) & (xt <= m.max())]
+    d = np.interp(xt, m, days)
+    dates = [str(np.datetime64(int(time_ns) + int(round(v * DAY_NS)), "ns").astype("datetime64[D]")) for v in d]
+    return xt, dates
+
+
+def _forecast_summary(run: int, time_ns: int, m, days, ids, final, lo, hi, j_max, cc, cl, ch, q) -> str:
+    when = str(np.datetime64(int(time_ns), "ns").astype("datetime64[s]")).replace("T", " ")
+    horizon = f"{m[-1]:.2f} MGT"
+    if days is not None and np.isfinite(days[-1]):
+        end = np.datetime64(int(time_ns) + int(round(float(days[-1]) * DAY_NS)), "ns").astype("datetime64[D]")
+        horizon += f", {end} ({days[-1]:.0f} days)"
+    rows = [f"Forecast {run}, made {when} UTC, horizon {horizon}", "",
+            "| at the horizon | median | 5-95 % |", "|---|---|---|"]
+    if j_max is not None:
+        rows.append(f"| max settlement ({ids[j_max]}) | {final[j_max]:.2f} mm | {lo[j_max]:.2f}-{hi[j_max]:.2f} mm |")
+    rows.append(f"| crossing geometry change | {cc[-1]:.2f} mm | {cl[-1]:.2f}-{ch[-1]:.2f} mm |")
+    rows.append(f"| peak wheel-rail force Q | {q[-1]:.0f} kN (from {q[0]:.0f}) | |")
+    return "\n".join(rows)
 
 # ---------------------------------------------------------------- read back
+
+def _open(path: str | Path):
+    from rerun.chunk import RrdReader
+
+    try:
+        reader = RrdReader(str(path))
+        recordings = reader.recordings()
+    except Exception as exc:  # the bindings raise plain ValueError/OSError/RuntimeError: name the file
+        raise VizError(f"{path}: cannot read as an .rrd file: {exc}") from exc
+    if not recordings:
+        raise VizError(f"{path}: no recording in this .rrd file")
+    return reader, recordings[0]
+
+
+def _rows(reader, store, order_timeline: str = SIM_TIME) -> dict[str, list[tuple[tuple, dict[str, Any], dict[str, int]]]]:
+    """Every row of every chunk of a store: ``{entity: [((static, time, row id), {component: value}, times)]}``."""
+    import pyarrow as pa
+
+    rows: dict[str, list[tuple[tuple, dict[str, Any], dict[str, int]]]] = defaultdict(list)
+    for chunk in reader.stream(store=store):
+        entity = chunk.entity_path.lstrip("/")
+        if entity.startswith("__"):
+            continue
+        rb = chunk.to_record_batch()
+        names = rb.schema.names
+        timelines = [t for t in chunk.timeline_names if t in names]
+        times = {t: rb.column(t).cast(pa.int64()).to_pylist() for t in timelines}
+        row_ids = rb.column("rerun.controls.RowId").to_pylist() if "rerun.controls.RowId" in names else \
+            [b""] * rb.num_rows
+        comps = {n: rb.column(n).to_pylist() for n in names if n not in timelines and n != "rerun.controls.RowId"}
+        for r in range(rb.num_rows):
+            t_row = {t: times[t][r] for t in timelines if times[t][r] is not None}
+            # order: static (always wins), then the timeline, then the order of logging (row ids increase)
+            key = (1 if chunk.is_static else 0, t_row.get(order_timeline, -1), row_ids[r])
+            rows[entity].append((key, {n: v[r] for n, v in comps.items()}, t_row))
+    for items in rows.values():
+        items.sort(key=lambda it: it[0])   # the newest last: later rows overwrite earlier ones
+    return rows
+
+
+def _latest(items, at: int | None = None) -> dict[str, Any]:
+    """Latest-at of one entity's sorted rows: static wins, an ``rr.Clear`` empties what came before."""
+    comp: dict[str, Any] = {}
+    for key, values, _ in items:
+        if not key[0] and at is not None and key[1] > at:
+            continue
+        if not key[0] and values.get("Clear:is_recursive") is not None:
+            comp.clear()                # rr.Clear: what was logged before is gone (static data comes later)
+        comp.update({n: v for n, v in values.items() if v is not None and not n.startswith("Clear:")})
+    return comp
+
 
 def read_rrd(path: str | Path) -> dict[str, Any]:
     """Read an .rrd written by :class:`TwinRecording` back with the rerun SDK (``rerun.chunk.RrdReader``).
@@ -834,45 +1093,13 @@ def read_rrd(path: str | Path) -> dict[str, Any]:
     VizError
         Unreadable file or no recording in it.
     """
-    import pyarrow as pa
-    from rerun.chunk import RrdReader
-
-    try:
-        reader = RrdReader(str(path))
-        recordings = reader.recordings()
-    except Exception as exc:  # the bindings raise plain ValueError/OSError/RuntimeError: name the file
-        raise VizError(f"{path}: cannot read as an .rrd file: {exc}") from exc
-    if not recordings:
-        raise VizError(f"{path}: no recording in this .rrd file")
-    store = recordings[0]
-    rows: dict[str, list[tuple[tuple, dict[str, Any], dict[str, int]]]] = defaultdict(list)
-    for chunk in reader.stream(store=store):
-        entity = chunk.entity_path.lstrip("/")
-        if entity.startswith("__"):
-            continue
-        rb = chunk.to_record_batch()
-        names = rb.schema.names
-        timelines = [t for t in chunk.timeline_names if t in names]
-        times = {t: rb.column(t).cast(pa.int64()).to_pylist() for t in timelines}
-        row_ids = rb.column("rerun.controls.RowId").to_pylist() if "rerun.controls.RowId" in names else \
-            [b""] * rb.num_rows
-        comps = {n: rb.column(n).to_pylist() for n in names if n not in timelines and n != "rerun.controls.RowId"}
-        for r in range(rb.num_rows):
-            t_row = {t: times[t][r] for t in timelines if times[t][r] is not None}
-            # order: static (always wins), then sim_time, then the order of logging (row ids increase)
-            key = (1 if chunk.is_static else 0, t_row.get(SIM_TIME, -1), row_ids[r])
-            rows[entity].append((key, {n: v[r] for n, v in comps.items()}, t_row))
+    reader, store = _open(path)
+    rows = _rows(reader, store)
     latest: dict[str, dict[str, Any]] = {}
     scalars: dict[str, dict[str, np.ndarray]] = {}
     text_log: list[tuple[int | None, str | None, str]] = []
     for entity, items in rows.items():
-        items.sort(key=lambda it: it[0])   # the newest last: later rows overwrite earlier ones
-        comp: dict[str, Any] = {}
-        for key, values, _ in items:
-            if not key[0] and values.get("Clear:is_recursive") is not None:
-                comp.clear()                # rr.Clear: what was logged before is gone (static data comes later)
-            comp.update({n: v for n, v in values.items() if v is not None and not n.startswith("Clear:")})
-        latest[entity] = comp
+        latest[entity] = _latest(items)
         temporal = [(values, t) for key, values, t in items if not key[0]]
         series = [(values["Scalars:scalars"], t) for values, t in temporal if values.get("Scalars:scalars")]
         if series:
@@ -890,3 +1117,141 @@ def read_rrd(path: str | Path) -> dict[str, Any]:
     return {"application_id": store.application_id, "recording_id": store.recording_id,
             "entity_paths": sorted(rows), "latest": latest, "scalars": scalars, "text_log": text_log,
             "blueprint": bool(reader.blueprints())}
+
+
+# ------------------------------------------------------- the blueprint, read back
+
+CONTAINER_KINDS = {1: "tabs", 2: "horizontal", 3: "vertical", 4: "grid"}   # rerun's ContainerKind
+# what a view of each class draws: a view whose entities hold none of these shows nothing
+DRAWN = {"2D": ("Points2D:positions", "LineStrips2D:strips", "Boxes2D:centers", "Boxes2D:half_sizes"),
+         "TextDocument": ("TextDocument:text",)}
+
+
+def blueprint_views(path: str | Path) -> dict[str, Any]:
+    """The layout stored in an .rrd (the blueprint rerun's viewer opens), read back with ``RrdReader``.
+
+    Returns
+    -------
+    dict
+        ``views``: ``[{"tab", "name", "class", "origin", "queries"}]`` in layout order (``tab``
+        is the name of the tab the view is in, or None outside the tabs); ``tabs``: the tab
+        names in order; ``timeline``: the time panel's timeline; ``panels``: ``{panel: state}``.
+
+    Raises
+    ------
+    VizError
+        Unreadable file or no blueprint in it.
+    """
+    import uuid
+
+    reader, _ = _open(path)
+    stores = reader.blueprints()
+    if not stores:
+        raise VizError(f"{path}: no blueprint in this .rrd file")
+    rows = _rows(reader, stores[-1], order_timeline="blueprint")
+    latest = {e: _latest(items) for e, items in rows.items()}
+
+    def one(entity: str, comp: str) -> Any:
+        v = latest.get(entity, {}).get(comp)
+        return v[0] if isinstance(v, list) and v else v
+
+    root = one("viewport", "ViewportBlueprint:root_container")
+    if root is None:
+        raise VizError(f"{path}: the blueprint has no viewport")
+    views: list[dict[str, Any]] = []
+    tabs: list[str] = []
+
+    def walk(entity: str, tab: str | None) -> None:
+        if entity.startswith("view/"):
+            queries = latest.get(f"{entity}/ViewContents", {}).get("ViewContents:query") or ["$origin/**"]
+            views.append({"tab": tab, "name": one(entity, "ViewBlueprint:display_name"),
+                          "class": one(entity, "ViewBlueprint:class_identifier"),
+                          "origin": str(one(entity, "ViewBlueprint:space_origin") or "/").strip("/"),
+                          "queries": list(queries), "entity": entity})
+            return
+        kind = CONTAINER_KINDS.get(one(entity, "ContainerBlueprint:container_kind"))
+        children = latest.get(entity, {}).get("ContainerBlueprint:contents") or []
+        for child in children:
+            if kind == "tabs":
+                name = one(child, "ContainerBlueprint:display_name") or one(child, "ViewBlueprint:display_name")
+                tabs.append(name)
+                walk(child, name)
+            else:
+                walk(child, tab)
+
+    walk(f"container/{uuid.UUID(bytes=bytes(root))}", None)
+    panels = {p: one(p, "PanelBlueprint:state") for p in ("blueprint_panel", "selection_panel")}
+    panels["time_panel"] = one("time_panel", "TimePanelBlueprint:state")
+    return {"views": views, "tabs": tabs, "timeline": one("time_panel", "TimePanelBlueprint:timeline"),
+            "panels": panels}
+
+
+def _matches(entity: str, origin: str, queries: Sequence[str]) -> bool:
+    """rerun's view contents: ``+ expr`` / ``- expr`` (a trailing ``/**`` is the subtree), the last match wins."""
+    result = False
+    e = "/" + entity.strip("/")
+    for q in queries:
+        q = q.strip()
+        sign = True
+        if q[:1] in "+-":
+            sign, q = q[0] == "+", q[1:].strip()
+        q = "/" + q.replace("$origin", "/" + origin).strip("/")
+        q = re.sub("/+", "/", q)
+        if q.endswith("/**"):
+            base = q[:-3] or "/"
+            hit = base == "/" or e == base or e.startswith(base.rstrip("/") + "/")
+        else:
+            hit = e == q
+        if hit:
+            result = sign
+    return result
+
+
+def _is_frame_part(entity: str) -> bool:
+    """Axes, tick labels and the placeholder text of a plot: drawn with or without any data."""
+    parts = entity.split("/")
+    return "axes" in parts or parts[-1] == "pending"
+
+
+def empty_views(path: str | Path) -> list[str]:
+    """The views of the stored blueprint that would show no data when the .rrd is opened; [] if none.
+
+    The viewer opens on the blueprint's timeline with the time cursor at its end (it
+    follows the newest data), and a time series over the whole timeline. So a view is
+    not empty when: a time series holds at least one series with points at two different
+    times on that timeline (one point draws no line); a 2D view holds, at the cursor
+    (latest-at, static data winning), something drawn besides its axes and placeholder;
+    a text log holds stamped entries and no static entry (a static row would hide them);
+    a text document holds text. Read back from the file with ``RrdReader``.
+    """
+    layout = blueprint_views(path)
+    timeline = layout["timeline"] or SIM_TIME
+    reader, store = _open(path)
+    rows = _rows(reader, store, order_timeline=timeline)
+    stamps = [t[timeline] for items in rows.values() for key, _, t in items if not key[0] and timeline in t]
+    end = max(stamps) if stamps else None
+    problems = []
+    for v in layout["views"]:
+        where = f"{v['tab'] or 'viewport'} / {v['name']} ({v['class']}, {v['origin']})"
+        entities = [e for e in rows if _matches(e, v["origin"], v["queries"])]
+        if not entities:
+            problems.append(f"{where}: no entity")
+            continue
+        cls = v["class"]
+        if cls == "TimeSeries":
+            ok = any(len({t[timeline] for key, values, t in rows[e] if not key[0] and timeline in t
+                          and values.get("Scalars:scalars")}) >= 2 for e in entities)
+            why = "no series with points at two times"
+        elif cls == "TextLog":
+            ok = any(any(values.get("TextLog:text") for key, values, t in rows[e] if not key[0]) and
+                     not any(values.get("TextLog:text") for key, values, _ in rows[e] if key[0]) for e in entities)
+            why = "no stamped entry (or a static one hiding them)"
+        elif cls in DRAWN:
+            ok = any(any(_latest(rows[e], end).get(c) for c in DRAWN[cls])
+                     for e in entities if not _is_frame_part(e))
+            why = f"nothing drawn at the end of {timeline}"
+        else:
+            ok, why = False, f"view class {cls} is not checked"
+        if not ok:
+            problems.append(f"{where}: {why}")
+    return problems
