@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from turnout_twin.outputs import MARKER, OutputError, claim_dir, marker_kind, new_file, remove_own_folder
@@ -287,3 +288,85 @@ def test_non_regular_files_are_refused_not_read(tmp_path):
 def test_a_bad_namespace_is_one_line_before_any_node_starts():
     for ns in ("bad ns", "/1x", "a//b", "/ok/", "/" + "x" * 300):
         one_line_error(run("run", "--namespace", ns, timeout=30), "namespace")
+
+
+# --- plausibility checks that speak ----------------------------------------------------------------
+@pytest.fixture(scope="module")
+def site():
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.ingest.trains import train_layout
+
+    tr = load_traffic("uk_mixed")
+    t = load_turnout("uk_56e1_1in13_usp")
+    layout = train_layout(tr.trains[0].consist, tr.vehicles)
+    x_of = {c.id: float(t.bearer_x_m[c.bearer_index]) for c in t.channels}
+    return t, tr, layout, x_of
+
+
+def _passage(site, mutate=None, speed=23.4, kind="geophone", ids=None):
+    from synthetic_trains import boef_passage
+    from turnout_twin.ingest.passage import PassageWindow, analyse_passage
+
+    t, tr, layout, x_of = site
+    chans = list(t.channels)
+    raw, true, idx = boef_passage(layout, chans, x_of, speed=speed, fs=500.0, kind=kind,
+                                  noise=2e-5 if kind == "geophone" else 5e-4, seed=1)
+    if mutate:
+        mutate(raw)
+    win = PassageWindow(10**18, 500.0, kind, tuple(ids or [c.id for c in chans]), raw)
+    return analyse_passage(win, {c.id: c for c in chans}, x_of, tr.vehicles, turnout_id=t.name), layout
+
+
+def test_good_channels_pass_the_plausibility_checks(site):
+    for kind, speed in (("geophone", 23.4), ("geophone", -40.0), ("geophone", 10.0), ("accelerometer", 23.4)):
+        p, _ = _passage(site, speed=speed, kind=kind)
+        assert set(p.channel_status) == {"ok"}, (kind, speed, p.channel_status)
+
+
+@pytest.mark.parametrize("which", [0, 7, 15])  # an end channel, a middle one, the reference
+def test_a_reversed_channel_is_flagged_and_left_out(site, which):
+    def flip(raw):
+        raw[which] *= -1.0
+
+    p, layout = _passage(site, flip)
+    assert p.channel_status[which] == "reversed_polarity"
+    assert [s for s in p.channel_status if s != "ok"] == ["reversed_polarity"]
+    assert np.all(np.isnan(p.displacement_m[which]))
+    assert p.speed_m_per_s == pytest.approx(23.4, rel=0.01) and p.axle_offsets_m.size == layout.axle_count
+
+
+def test_a_whole_logger_wired_the_other_way_round_is_named(site):
+    from turnout_twin.ingest.passage import PassageError
+
+    def flip_all(raw):
+        raw *= -1.0
+
+    with pytest.raises(PassageError, match="reversed_polarity"):
+        _passage(site, flip_all)
+
+
+def test_two_swapped_channels_are_flagged_and_the_speed_stays_right(site):
+    t, *_ = site
+    ids = [c.id for c in t.channels]
+    x = [float(t.bearer_x_m[c.bearer_index]) for c in t.channels]
+    a, b = 2, 20  # bearers metres apart: the cables of two logger inputs swapped
+    assert abs(x[a] - x[b]) > 3
+    ids[a], ids[b] = ids[b], ids[a]
+    p, layout = _passage(site, ids=ids)
+    bad = {i for i, s in enumerate(p.channel_status) if s != "ok"}
+    assert bad == {a, b} and {p.channel_status[a], p.channel_status[b]} == {"position_inconsistent"}
+    assert p.speed_m_per_s == pytest.approx(23.4, rel=0.01) and p.axle_offsets_m.size == layout.axle_count
+
+
+def test_replay_with_the_wrong_turnout_is_one_line_naming_both(tmp_path):
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "truth.json").write_text(json.dumps({"turnout": "uk_56e1_1in13_usp"}))
+    one_line_error(run("replay", str(bag), "--turnout", "at_60e1_500_1in12", "--out", str(tmp_path / "o")),
+                   "'uk_56e1_1in13_usp'", "'at_60e1_500_1in12'")
+    assert not (tmp_path / "o").exists()
+    (bag / "truth.json").write_text(json.dumps({"turnout": "../../../etc/passwd"}))
+    one_line_error(run("replay", str(bag), "--out", str(tmp_path / "o")), "truth.json", "expected a turnout name")
+    (bag / "truth.json").write_text("{" + SECRET)
+    line = one_line_error(run("replay", str(bag), "--out", str(tmp_path / "o")), "truth.json", "not valid JSON")
+    assert SECRET not in line

@@ -159,3 +159,60 @@ def test_a_full_disk_ends_the_replay_within_seconds_naming_the_cause(bag, params
         assert "Traceback" not in text and "stalled" not in text and "still busy" not in text, text
     finally:
         subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
+def test_the_ingest_node_refuses_another_turnouts_blocks_and_names_unknown_channels(ros_context, executor):
+    import numpy as np
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from rosutil import spin_until
+    from test_ingest_node import FS, _geophone_blocks
+    from turnout_twin.config import load_turnout
+    from turnout_twin.nodes.common import QOS_SENSOR_REPLAY
+    from turnout_twin.nodes.ingest_node import IngestNode
+    from turnout_twin_msgs.msg import SensorBlock
+
+    t = load_turnout("uk_56e1_1in13_usp")
+    node = IngestNode(context=ros_context, parameter_overrides=[Parameter("sensor_qos", value="replay"),
+                                                               Parameter("turnout", value=t.name)])
+    probe = Node("probe", namespace="/turnout", context=ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    pub = probe.create_publisher(SensorBlock, "geophone/raw", QOS_SENSOR_REPLAY)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 10)
+    quiet = np.random.default_rng(0).normal(0, 2e-5, (len(t.channels), int(4 * FS)))
+    blocks = _geophone_blocks(quiet, t, 1_750_000_000 * 10**9, int(0.5 * FS))
+    for b in blocks[:3]:
+        b.header.frame_id = "at_60e1_500_1in12"   # recorded at another turnout
+    blocks[4].channel_ids[0] = "B999-cess"          # a channel the turnout does not have
+    blocks[5].channel_ids[0] = "B999-cess"
+    for b in blocks:
+        pub.publish(b)
+    assert spin_until(executor, lambda: node.counters["blocks_received"] == len(blocks), 30)
+    assert node.counters["blocks_other_turnout"] == 3 and node.counters["bad_sensor_block"] == 3
+    assert node.unknown_channels == {"B999-cess"} and node.counters["bad_unknown_channel"] == 1
+
+
+def test_a_bag_of_another_turnout_is_refused_naming_both(tmp_path):
+    from turnout_twin.bags import BagError, BagWriter, sensor_block, turnout_for_bag
+    from turnout_twin.config import load_turnout
+
+    t = load_turnout("uk_56e1_1in13_usp")
+    import numpy as np
+
+    def bag_with(frame_id, name):
+        with BagWriter(tmp_path / name) as w:
+            w.write("geophone/raw", sensor_block(stamp_ns=10**18, turnout_id=frame_id, sensor_kind="geophone",
+                                                 channel_ids=[t.channels[0].id], sample_rate_hz=500.0,
+                                                 data=np.zeros((1, 10), np.float32)), 10**18)
+        return tmp_path / name
+
+    other = bag_with("at_60e1_500_1in12", "other")
+    with pytest.raises(BagError, match="recorded at turnout 'at_60e1_500_1in12'.*--turnout is 'uk_56e1_1in13_usp'"):
+        turnout_for_bag(other, "uk_56e1_1in13_usp")
+    assert turnout_for_bag(other, None) == "at_60e1_500_1in12"
+    # a frame_id is a name, never a config path
+    for fid in ("../../etc/passwd", "/tmp/x.yaml", "a b"):
+        with pytest.raises(BagError, match="not a turnout name"):
+            turnout_for_bag(bag_with(fid, f"p{abs(hash(fid))}"), None)

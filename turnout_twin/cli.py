@@ -142,8 +142,8 @@ def _estimate_stiffness(args: argparse.Namespace) -> Any:
     from turnout_twin.stiffness.calibrate import CalibrationSettings
     from turnout_twin.stiffness.estimate import estimate_stiffness
 
-    from turnout_twin.bags import turnout_of_bag
-    turnout = load_turnout(args.turnout or turnout_of_bag(args.bag))
+    from turnout_twin.bags import turnout_for_bag
+    turnout = load_turnout(turnout_for_bag(args.bag, args.turnout))
     vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
     settings = CalibrationSettings(dynamic=not args.static)
     try:

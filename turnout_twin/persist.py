@@ -15,8 +15,12 @@ import time
 from pathlib import Path
 from typing import Any
 
+from turnout_twin.inputs import InputError, read_json, shown
+
 #: bumped when a state document changes incompatibly; older files are moved aside
 STATE_VERSION = 1
+#: a stiffness state of thousands of passages is a few MB; anything far larger is not one
+MAX_STATE_BYTES = 256 << 20
 
 
 class StateError(ValueError):
@@ -53,16 +57,16 @@ def read_state(path: str | Path, kind: str) -> dict | None:
         StateError: not JSON, not an object, another kind or version (names file and problem).
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists() and not path.is_symlink():
         return None
     try:
-        doc = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise StateError(f"{path}: not a readable state file: {exc}") from None
+        doc = read_json(path, max_bytes=MAX_STATE_BYTES, what="state file")
+    except InputError as exc:
+        raise StateError(f"{path}: not a readable state file: {str(exc).split(': ', 1)[-1]}") from None
     if not isinstance(doc, dict):
         raise StateError(f"{path}: expected a JSON object, got {type(doc).__name__}")
     if doc.get("kind") != kind or doc.get("version") != STATE_VERSION:
-        raise StateError(f"{path}: a {doc.get('kind')!r} state of version {doc.get('version')!r}, "
+        raise StateError(f"{path}: a {shown(doc.get('kind'))} state of version {shown(doc.get('version'))}, "
                          f"expected {kind!r} version {STATE_VERSION}")
     return doc
 

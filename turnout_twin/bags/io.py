@@ -11,6 +11,7 @@ itself), file-compressed bags through rosbags; every damage is reported through
 """
 from __future__ import annotations
 
+import re
 import struct
 import zlib
 from collections.abc import Callable, Iterable, Iterator
@@ -18,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.storage_mcap import McapWriter
@@ -28,6 +28,7 @@ from turnout_twin.bags.errors import BagError
 from turnout_twin.bags.mcap import McapFile
 from turnout_twin.bags.sqlite import CRC_TABLE, SqliteFile, message_crc
 from turnout_twin.bags.typestore import bag_typestore, typestore
+from turnout_twin.inputs import MAX_JSON_BYTES, InputError, read_json, read_text, shown
 from turnout_twin.outputs import OutputError, remove_own_folder, write_marker
 from turnout_twin.interfaces import DEFAULT_NAMESPACE, TOPIC_TYPES, full_topic, relative_topic
 
@@ -282,14 +283,20 @@ class _OpenBag:
                                        f"read the {len(files)} {suffix} file(s) found")
                     return files, storage, None
             raise BagError(f"{path}: cannot open bag: no metadata.yaml and no .mcap or .db3 file")
+        from turnout_twin.config.errors import ConfigError
+        from turnout_twin.config.schema import parse_yaml
         try:
-            info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+            doc = parse_yaml(read_text(meta, max_bytes=MAX_JSON_BYTES, what="bag metadata.yaml"), str(meta))
+            info = doc["rosbag2_bagfile_information"]
             storage = str(info["storage_identifier"])
             names = [Path(str(p)).name for p in info["relative_file_paths"]]
             mode = str(info.get("compression_mode") or "").lower()
             expected = int(info.get("message_count", 0)) or None
-        except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
-            raise BagError(f"{path}: cannot open bag: metadata.yaml unusable: {exc}") from exc
+        except (InputError, ConfigError) as exc:
+            raise BagError(f"{path}: cannot open bag: metadata.yaml unusable: {str(exc).split(': ', 1)[-1]}") from None
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            what = f"no key {exc}" if isinstance(exc, KeyError) else "not the rosbag2 layout"
+            raise BagError(f"{path}: cannot open bag: metadata.yaml unusable: {what}") from None
         if storage not in _TOLERANT or mode in ("file", "message"):
             return [], "rosbags", expected
         files = []
@@ -474,17 +481,67 @@ def bag_summary(path: str | Path, *, verify: bool = False) -> dict[str, Any]:
         bag.close()
 
 
-def turnout_of_bag(path: str | Path) -> str:
-    """The turnout a bag was recorded on: its truth.json, else the frame_id of its first sensor block.
+#: a turnout id as a bag carries it (truth.json, header.frame_id): a bundled config name, never a path
+_TURNOUT_ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9_\-]{0,63}")
+
+
+def recorded_turnout(path: str | Path) -> tuple[str, str] | None:
+    """(turnout id, where it was read) of a bag: its truth.json, else the frame_id of its first sensor
+    block; None if the bag says nothing. The id is a name, never taken as a config path.
 
     Raises:
-        BagError: neither is there (the caller must be told the turnout).
+        BagError: truth.json unusable, or a frame_id that is not a turnout id (names file and problem).
     """
-    import json
-
     truth = Path(path) / "truth.json"
-    if truth.is_file():
-        return json.loads(truth.read_text())["turnout"]
-    for m in read_bag(path, names={"geophone/raw", "accelerometer/raw"}):
-        return m.decode().header.frame_id
-    raise BagError(f"{path}: no sensor data to tell the turnout from; pass --turnout")
+    if truth.exists():
+        try:
+            doc = read_json(truth, what="bag's truth.json")
+        except InputError as exc:
+            raise BagError(str(exc)) from None
+        tid = doc.get("turnout") if isinstance(doc, dict) else None
+        if not isinstance(tid, str) or not _TURNOUT_ID.fullmatch(tid):
+            raise BagError(f"{truth}: 'turnout' is {shown(tid)}; expected a turnout name")
+        return tid, str(truth)
+    for m in read_bag(path, names={"geophone/raw", "accelerometer/raw"}, on_error=lambda e: None):
+        try:
+            fid = m.decode().header.frame_id
+        except BagError:
+            continue
+        if not _TURNOUT_ID.fullmatch(fid):
+            raise BagError(f"{path}: {m.topic}: header.frame_id is {shown(fid)}, not a turnout name (the "
+                           "contract: frame_id = turnout id); pass --turnout")
+        return fid, f"{m.topic} frame_id"
+    return None
+
+
+def turnout_of_bag(path: str | Path) -> str:
+    """The turnout a bag was recorded on (recorded_turnout), as a bundled config name.
+
+    Raises:
+        BagError: the bag does not say (the caller must be told the turnout) or says it badly.
+    """
+    found = recorded_turnout(path)
+    if found is None:
+        raise BagError(f"{path}: no sensor data to tell the turnout from; pass --turnout")
+    return found[0]
+
+
+def turnout_for_bag(path: str | Path, requested: str | None) -> str:
+    """The turnout config to process a bag with: `requested` (a name or a path) if given, which must
+    be the turnout the bag was recorded on when the bag says; else the bag's own.
+
+    Raises:
+        BagError: the bag was recorded at another turnout than `requested` (names both), or the bag
+            does not say and nothing was requested.
+        ConfigError: `requested` cannot be loaded.
+    """
+    if not requested:
+        return turnout_of_bag(path)
+    from turnout_twin.config import load_turnout
+
+    cfg = load_turnout(requested)
+    found = recorded_turnout(path)
+    if found is not None and found[0] != cfg.name:
+        raise BagError(f"{path}: recorded at turnout {found[0]!r} ({found[1]}), but --turnout is {cfg.name!r}; "
+                       "the channels would be taken for another turnout's: pass the right --turnout")
+    return requested

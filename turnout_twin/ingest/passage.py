@@ -55,6 +55,13 @@ class PassageParams:
     clean_vehicles_skip: int = 2        # vehicles at each end of the train that are not "clean"
     lag_lowpass_hz: float = 10.0        # speed from the slow, quasi-static part of the basin only: the
                                         # dynamic part near a crossing differs bearer to bearer (40 Hz: 1.3 ms lag errors)
+    max_position_residual_m: float = 0.5  # a channel whose time shift puts it farther than this from its
+                                          # configured bearer (x = x0 + v lag) is not where the config says
+                                          # (swapped cables, wrong bearer): left out. Seen on good channels:
+                                          # at most 0.17 m (VTI campaigns); adjacent bearers are >= 0.6 m apart
+    min_polarity_ratio: float = 0.5       # under a train a bearer deflects down: the downward excursion is
+                                          # the larger one (max / (max - min) of the deflection 0.53-0.74 on
+                                          # VTI and BOEF trains, 10-40 m/s); a channel group below is reversed
 
 
 @dataclass(frozen=True)
@@ -176,6 +183,16 @@ def deflection(window: PassageWindow, channels: Sequence[SensorChannel], params:
 # --- 3. speed --------------------------------------------------------------------------------------
 def channel_lags(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int, lowpass_hz: float = 40.0) -> np.ndarray:
     """Time shift (s) of each channel against channel `ref` (positive: sees the train later)."""
+    return channel_lags_signed(defl, x_m, fs, ref, lowpass_hz)[0]
+
+
+def channel_lags_signed(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int,
+                        lowpass_hz: float = 40.0) -> tuple[np.ndarray, np.ndarray]:
+    """(time shift (s), relative polarity +1/-1) of each channel against channel `ref`.
+
+    The polarity is the sign of the strongest correlation: a channel wired or mounted the other
+    way round correlates negatively with the others at its true shift.
+    """
     n = defl.shape[1]
     nfft = int(2 ** np.ceil(np.log2(2 * n)))
     if lowpass_hz < 0.45 * fs:
@@ -185,6 +202,7 @@ def channel_lags(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int, lowpass
     vel = vel / (np.linalg.norm(vel, axis=1, keepdims=True) + 1e-30)
     spec_ref = np.conj(np.fft.rfft(vel[ref], nfft))
     lags = np.zeros(defl.shape[0])
+    signs = np.ones(defl.shape[0])
     for c in range(defl.shape[0]):
         if c == ref:
             continue
@@ -193,6 +211,9 @@ def channel_lags(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int, lowpass
         max_lag = int(min(n - 1, abs(x_m[c] - x_m[ref]) / MIN_SPEED_M_PER_S * fs + 2))
         centre = n - 1
         seg = xc[centre - max_lag: centre + max_lag + 1]
+        if -seg.min() > seg.max():  # anti-correlated: reversed relative to the reference
+            signs[c] = -1.0
+            seg = -seg
         k = int(np.argmax(seg))
         frac = 0.0
         if 0 < k < len(seg) - 1:  # parabolic sub-sample refinement
@@ -200,7 +221,48 @@ def channel_lags(defl: np.ndarray, x_m: np.ndarray, fs: float, ref: int, lowpass
             den = a - 2 * b + cc
             frac = 0.5 * (a - cc) / den if den != 0 else 0.0
         lags[c] = (k - max_lag + frac) / fs
-    return lags
+    return lags, signs
+
+
+def polarity_ratio(defl: np.ndarray) -> np.ndarray:
+    """Per channel max / (max - min) of the deflection (positive down): above 1/2 when the
+    downward excursion under the train is the larger one, as it is for a bearer."""
+    hi, lo = np.nanmax(defl, axis=1), np.nanmin(defl, axis=1)
+    span = hi - lo
+    return np.where(span > 0, hi / np.where(span > 0, span, 1.0), 0.5)
+
+
+def reversed_channels(defl: np.ndarray, signs: np.ndarray, min_ratio: float) -> np.ndarray:
+    """Mask of the channels with reversed polarity: the group of the other relative polarity than
+    the physically right one (the group whose mean polarity_ratio says 'down under the train')."""
+    ratio = polarity_ratio(defl)
+    plus = signs > 0
+    r_plus = float(np.mean(ratio[plus])) if plus.any() else 0.0
+    r_minus = float(np.mean(ratio[~plus])) if (~plus).any() else 0.0
+    if plus.any() and (~plus).any():
+        right = plus if r_plus - 0.5 >= r_minus - 0.5 else ~plus
+        wrong = ~right
+        # the right group must itself look like a bearer; otherwise everything is reversed
+        if np.mean(ratio[right]) < min_ratio:
+            wrong = np.ones_like(plus)
+        return wrong
+    return np.full(plus.shape, r_plus < min_ratio if plus.any() else False)
+
+
+def fit_positions(lags: np.ndarray, x_m: np.ndarray, tol_m: float) -> np.ndarray:
+    """Mask of the channels whose time shift agrees with their position (x = x0 + v lag within tol_m),
+    the worst one left out at a time while any is off and more than 3 remain."""
+    keep = np.ones(lags.size, dtype=bool)
+    while keep.sum() > 3:
+        A = np.vstack([lags[keep], np.ones(int(keep.sum()))]).T
+        coef, *_ = np.linalg.lstsq(A, x_m[keep], rcond=None)
+        resid = np.abs(x_m - (coef[0] * lags + coef[1]))
+        resid[~keep] = -1.0
+        worst = int(np.argmax(resid))
+        if resid[worst] <= tol_m:
+            break
+        keep[worst] = False
+    return keep
 
 
 def estimate_speed(lags: np.ndarray, x_m: np.ndarray) -> tuple[float, float]:
@@ -313,9 +375,34 @@ def analyse_passage(window: PassageWindow, channels: Mapping[str, SensorChannel]
                            f"have {[ids[c] for c in good]} (status {dict(zip(ids, status))})")
     defl = np.full(data.shape, np.nan)
     defl[good] = deflection(window, [channels[ids[c]] for c in good], p, data[good])
+    # plausibility against the train, so that a channel wired the other way round or cabled to
+    # another bearer's logger input is left out with its reason instead of skewing everything
     xg = x_all[good]
     ref_local = int(np.argsort(xg)[len(xg) // 2])
-    lags = channel_lags(defl[good], xg, fs, ref_local, p.lag_lowpass_hz)
+    lags, signs = channel_lags_signed(defl[good], xg, fs, ref_local, p.lag_lowpass_hz)
+    wrong = reversed_channels(defl[good], signs, p.min_polarity_ratio)
+    for k in np.flatnonzero(wrong):
+        status[good[k]] = "reversed_polarity"
+    ok_k = np.flatnonzero(~wrong)
+    if ok_k.size >= 2 and np.ptp(xg[ok_k]) > 0:
+        if wrong[ref_local]:  # the reference was the odd one: shifts again against a good channel
+            sub = [good[k] for k in ok_k]
+            ref2 = int(np.argsort(x_all[sub])[len(sub) // 2])
+            lags_ok, _ = channel_lags_signed(defl[sub], x_all[sub], fs, ref2, p.lag_lowpass_hz)
+        else:
+            lags_ok = lags[ok_k] - lags[ref_local]
+        consistent = fit_positions(lags_ok, xg[ok_k], p.max_position_residual_m)
+        for j in np.flatnonzero(~consistent):
+            status[good[ok_k[j]]] = "position_inconsistent"
+    left_out = [c for c in good if status[c] != "ok"]
+    good = [c for c, s in enumerate(status) if s == "ok"]
+    if len(good) < 2 or np.ptp(x_all[good]) <= 0:
+        raise PassageError(f"passage at {window.t0_ns} ns: need good channels at two bearer positions, "
+                           f"have {[ids[c] for c in good]} (status {dict(zip(ids, status))})")
+    if left_out:  # the shifts again, among the channels that passed
+        xg = x_all[good]
+        ref_local = int(np.argsort(xg)[len(xg) // 2])
+        lags = channel_lags(defl[good], xg, fs, ref_local, p.lag_lowpass_hz)
     v_signed, v_std = estimate_speed(lags, xg)
     speed = abs(v_signed)
     sig = stacked_signature(defl[good], lags, fs)

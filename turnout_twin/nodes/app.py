@@ -17,7 +17,6 @@ Every file is written inside OUT (output paths are confined to the chosen direct
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import threading
 import time
@@ -32,7 +31,7 @@ from rclpy.node import Node
 from turnout_twin_msgs.msg import CrossingGeometry, Forecast, StiffnessEstimate
 from turnout_twin_msgs.msg import Passage as PassageMsg
 
-from turnout_twin.bags import turnout_of_bag
+from turnout_twin.bags import turnout_for_bag
 from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.interfaces import CROSSING_GEOMETRY, DIAGNOSTICS, FORECAST, PASSAGES, STIFFNESS
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
@@ -101,7 +100,8 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
         raise BagError(f"{bag}: no such bag")
     if out.resolve() == Path(bag).resolve() or Path(bag).resolve() in out.resolve().parents:
         raise OutputError(f"{out}: inside the bag {bag}; choose an output folder outside it")
-    turnout = turnout or turnout_of_bag(bag)
+    # the bag's turnout (truth.json or frame_id, a name, never a path) must be the one asked for
+    turnout = turnout_for_bag(bag, turnout)
     # a new or empty folder, or one of an earlier replay: its results (and state) are removed, so
     # nothing of that run is left beside the new one; anything else is refused untouched
     stale = claim_dir(out, OUTPUT_KIND, what="replay output folder")
@@ -237,9 +237,17 @@ def _write_outputs(out: Path, state: dict, doc: dict, *, bag: str, turnout: str,
 def _reference(bag: str, turnout: str) -> dict:
     """Reference stiffness for the report: the bag's truth.json if it has one, else the turnout config."""
     truth = Path(bag) / "truth.json"
-    if truth.is_file():
-        t = json.loads(truth.read_text())
-        return {"source": "truth.json of the bag (seed 004 Table 3 for the demo)", "bearers": t["bearers"]}
+    if truth.exists():
+        from turnout_twin.inputs import InputError, read_json
+        try:
+            t = read_json(truth, what="bag's truth.json")
+            bearers = t["bearers"]
+            if not isinstance(bearers, list) or not all(isinstance(b, dict) for b in bearers):
+                raise TypeError
+            return {"source": "truth.json of the bag (seed 004 Table 3 for the demo)", "bearers": bearers}
+        except (InputError, KeyError, TypeError) as exc:
+            why = str(exc) if isinstance(exc, InputError) else f"{truth}: no list of bearers"
+            print(f"replay: warning: {why}; the report's reference is the turnout config", file=sys.stderr)
     from turnout_twin.config import load_turnout
     from turnout_twin.viz.report import reference_from_turnout
     return reference_from_turnout(load_turnout(turnout))

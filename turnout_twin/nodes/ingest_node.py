@@ -18,6 +18,7 @@ from turnout_twin.config import bundled_names, load_turnout, load_vehicle
 from turnout_twin.ingest.passage import PassageError, PassageParams, analyse_passage
 from turnout_twin.ingest.stream import DetectorParams, SensorStream, SignalLimits, StreamError
 from turnout_twin.interfaces import ACCELEROMETER_RAW, GEOPHONE_RAW, PASSAGES, REPLAY_FLUSH
+from turnout_twin.inputs import shown
 from turnout_twin.nodes.common import QOS_PASSAGES, TwinNode, run_node, sensor_qos
 from turnout_twin.nodes.convert import passage_msg
 
@@ -75,6 +76,7 @@ class IngestNode(TwinNode):
             self.create_subscription(SensorBlock, topic, lambda m, k=kind: self.on_block(m, k), qos)
         self.create_service(Trigger, REPLAY_FLUSH, self.on_flush)
         self.last_stamp_ns = 0
+        self.unknown_channels: set[str] = set()
 
     def on_block(self, msg: SensorBlock, topic_kind: str) -> None:
         topic = self.topic_of[topic_kind]
@@ -102,9 +104,20 @@ class IngestNode(TwinNode):
             data = sensor_block_array(msg)
             if msg.sensor_kind != topic_kind:
                 raise MessageError(f"sensor_kind {msg.sensor_kind!r} on the {topic_kind} topic")
+            fid = msg.header.frame_id
+            if fid and fid != self.turnout.name:  # the contract: frame_id is the turnout id
+                self.count("blocks_other_turnout")
+                raise MessageError(f"frame_id {shown(fid)} is another turnout's; this node processes "
+                                   f"{self.turnout.name} (its channels would be taken for this turnout's)")
             unknown = [c for c in msg.channel_ids if c not in self.channels]
             if unknown:
                 self.count("samples_unknown_channel", len(unknown) * data.shape[1])
+                new = sorted(set(unknown) - self.unknown_channels)
+                if new:  # each id named once in the log; the passages mark them "unknown_channel"
+                    self.unknown_channels.update(new)
+                    self.report_bad_input("unknown_channel", f"channel id(s) {', '.join(shown(c) for c in new[:10])}"
+                                          f"{' ...' if len(new) > 10 else ''} not in turnout {self.turnout.name}; "
+                                          "their samples are not used")
             windows = self.streams[topic_kind].add_block(stamp_ns(msg.header.stamp), msg.sample_rate_hz,
                                                          list(msg.channel_ids), data)
         except (MessageError, StreamError) as exc:
@@ -124,10 +137,17 @@ class IngestNode(TwinNode):
         self.pub.publish(passage_msg(p, turnout_id=self.turnout.name))
         self.count("passages_published")
         self.flow_published(PASSAGES, p.first_axle_ns)
-        bad = sum(s != "ok" for s in p.channel_status)
+        left_out = {c: s for c, s in zip(p.channel_ids, p.channel_status) if s != "ok"}
+        bad = len(left_out)
+        for c, why in left_out.items():
+            self.count(f"channel_{why}")
+        if left_out:  # named, with the reason: a reversed or mis-cabled sensor is not a silent loss
+            self.get_logger().warning(f"passage {p.passage_id}: channel(s) left out: "
+                                      + ", ".join(f"{c} ({why})" for c, why in sorted(left_out.items())[:20]))
         level = DiagnosticStatus.OK if bad == 0 else DiagnosticStatus.WARN
         self.set_status(level, f"last passage {p.passage_id}: {p.speed_m_per_s * 3.6:.1f} km/h, "
-                               f"{p.axle_offsets_m.size} axles, {bad} channels not used")
+                               f"{p.axle_offsets_m.size} axles, {bad} channels not used"
+                               + (f" ({', '.join(sorted(set(left_out.values())))})" if left_out else ""))
 
     def flush(self) -> int:
         """End of a replay: analyse any open train. Returns the passages published by it."""
