@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test bench lock clean
+.PHONY: setup demo test bench lock clean screenshots
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -14,6 +14,13 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest $(PYTEST_ARGS)
+
+# Each tab of a recording in rerun's web viewer (headless Debian chromium), and report.html, as PNGs
+# in out/screenshots/ (the demo is run first if its recording is missing).
+SHOT_RRD ?= out/demo/twin.rrd
+screenshots: setup
+	@test -f $(SHOT_RRD) || $(MAKE) demo
+	$(PY) scripts/screenshots.py $(SHOT_RRD) --out out/screenshots
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -86,7 +86,7 @@ def fmt(v: float) -> str:
 TICK_LABEL_GAP = 2.6       # x tick labels below the x axis
 Y_LABEL_GAP = 5.0          # y tick labels left of the y axis
 MARGIN_LEFT = 11.0         # view bounds around a frame: room for the tick and unit labels
-MARGIN_RIGHT = 3.0
+MARGIN_RIGHT = 9.0
 MARGIN_TOP = 6.0
 MARGIN_BOTTOM = 10.0
 
@@ -149,7 +149,12 @@ class Frame:
         return ticks(x0, x1)
 
     def x_unit_pos(self) -> np.ndarray:
-        """Where the x axis unit goes: under the middle of the axis, below the tick labels."""
+        """Where the x axis unit goes: right of the axis end, in the row of the tick labels."""
+        return np.array([self.left + self.width + 0.55 * MARGIN_RIGHT * self.scale,
+                         self.top + self.height + TICK_LABEL_GAP * self.scale])
+
+    def note_pos(self) -> np.ndarray:
+        """A note under the middle of the x axis, below the tick labels (what the colours mean)."""
         return np.array([self.left + 0.5 * self.width, self.top + self.height + 2.2 * TICK_LABEL_GAP * self.scale])
 
     def y_unit_pos(self) -> np.ndarray:

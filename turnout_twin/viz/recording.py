@@ -68,7 +68,8 @@ RAIL_RADIUS_M = 0.05           # rail lines, drawn width
 OUTLINE_RADIUS_M = 0.015       # bearer outlines
 CHANNEL_INSET_M = 0.3          # sensors are drawn this far in from the bearer end (geophones sit near the end)
 PLAN_MARGIN_M = 2.0            # view bounds around the turnout
-PLAN_LABEL_ROW_M = 0.9         # labels of flagged ends above the plan, one row per kind
+PLAN_LABEL_ROW_M = 0.8         # labels of flagged ends above the plan, two rows per kind
+PLAN_LABEL_SPACING_M = 5.0     # closer flagged bearers alternate between the two rows
 PLAN_TICK_GAP_M = 0.9          # x tick labels under the longest bearer (stretched metres)
 LEGEND_GAP_M = 2.6             # colour bar below the x tick labels (stretched metres)
 LEGEND_LENGTH_M = 12.0
@@ -291,12 +292,14 @@ class TwinRecording:
                                     labels=list(labels), show_labels=True), static=static)
 
     def _frame(self, path: str, frame: Frame, x_unit: str, y_unit: str, corner: str | None = None,
-               static: bool = False, x_labels: tuple[np.ndarray, list[str]] | None = None) -> None:
+               static: bool = False, x_labels: tuple[np.ndarray, list[str]] | None = None,
+               note: str | None = None) -> None:
         """Axes, grid, tick labels and the units of one plot frame under ``path``.
 
-        The plot's title is the view's name; on the plot only the units of the axes (and
-        ``corner``, which of several plots this is). ``x_labels`` is a second row of x
-        labels under the ticks (the forecast's calendar dates).
+        The plot's title is the view's name; on the plot only the units of the axes (``x_unit``
+        short: it goes right of the axis end), ``corner`` (which of several plots this is) and
+        ``note`` under the axis. ``x_labels`` is a second row of x labels under the ticks (the
+        forecast's calendar dates).
         """
         strips, pos, labels = frame.axes()
         s = frame.scale
@@ -305,15 +308,15 @@ class TwinRecording:
         self._log(f"{path}/axes/grid", rr.LineStrips2D(frame.grid(), radii=0.5 * PLOT_AXIS_RADIUS * s,
                                                        colors=GRID_COLOR, draw_order=0.5), static=static)
         self._labels(f"{path}/axes/ticks", pos, labels, static=static)
-        x_unit_at = frame.x_unit_pos()
         if x_labels is not None:
             xs, texts = x_labels
-            at = frame.to_view(xs, np.full(len(xs), frame.y_range[0])) + (0.0, 1.9 * TICK_LABEL_GAP * s)
+            at = frame.to_view(xs, np.full(len(xs), frame.y_range[0])) + (0.0, 2.1 * TICK_LABEL_GAP * s)
             self._labels(f"{path}/axes/dates", at, texts, DATE_COLOR, static=static)
-            x_unit_at = x_unit_at + (0.0, 0.9 * TICK_LABEL_GAP * s)
-        units = [(x_unit_at, x_unit), (frame.y_unit_pos(), y_unit)]
+        units = [(frame.x_unit_pos(), x_unit), (frame.y_unit_pos(), y_unit)]
         if corner:
             units.append((frame.corner_label_pos(), corner))
+        if note:
+            units.append((frame.note_pos(), note))
         self._labels(f"{path}/axes/units", [p for p, _ in units], [t for _, t in units], TEXT_COLOR, static=static)
 
     def _x_range(self, *extra: np.ndarray) -> tuple[float, float]:
@@ -349,7 +352,7 @@ class TwinRecording:
         """View ranges of the plan: the turnout, its x ticks and the colour bar."""
         x0, x1, y_top, y_bottom = self._plan_extent()
         return ((x0 - PLAN_MARGIN_M, x1 + PLAN_MARGIN_M),
-                (y_top - 3 * PLAN_LABEL_ROW_M - 0.8, y_bottom + LEGEND_GAP_M + 1.6))
+                (y_top - 4 * PLAN_LABEL_ROW_M - 0.6, y_bottom + LEGEND_GAP_M + 1.9))
 
     # ---------------------------------------------------------------- layout
 
@@ -381,8 +384,12 @@ class TwinRecording:
                 self._log("plan/crossing", rr.Points2D(
                     [[c.nose_x_m, g]], radii=0.3, colors=VOID_COLOR, labels=[f"crossing nose ({c.nose_bearer})"],
                     show_labels=False, draw_order=6.0), static=True)
-                self._labels("plan/crossing/label", [[c.nose_x_m, self._plan_extent()[2] - 3 * PLAN_LABEL_ROW_M]],
-                             [f"crossing nose ({c.nose_bearer}), x {c.nose_x_m:.1f} m"], TEXT_COLOR, static=True)
+                y_legend = self._plan_extent()[3] + LEGEND_GAP_M
+                x_legend = float(x[0]) + LEGEND_LENGTH_M + 44.0
+                self._log("plan/legend/nose", rr.Points2D([[x_legend, y_legend]], radii=0.3, colors=VOID_COLOR),
+                          static=True)
+                self._labels("plan/legend/nose_label", [[x_legend + 6.0, y_legend]],
+                             [f"crossing nose ({c.nose_bearer}), {c.nose_x_m:.1f} m"], static=True)
                 self._log("plan/crossing/transition", rr.Points2D(
                     [[c.transition_x_m, g]], radii=0.12, colors=RAIL_COLOR, labels=["transition"], show_labels=False,
                     draw_order=6.0), static=True)
@@ -400,7 +407,7 @@ class TwinRecording:
             y_ticks = y_bottom + PLAN_TICK_GAP_M
             self._log("plan/axis", rr.LineStrips2D([[[xx, y_bottom + 0.1], [xx, y_bottom + 0.45]] for xx in xt],
                                                    colors=AXIS_COLOR, radii=0.04), static=True)
-            self._labels("plan/axis/ticks", [[xx, y_ticks] for xx in xt] + [[float(xt[-1]) + 5.0, y_ticks]],
+            self._labels("plan/axis/ticks", [[xx, y_ticks] for xx in xt] + [[x1 - 2.8, y_ticks]],
                          [fmt(v) for v in xt] + ["x along the turnout, m"], static=True)
             self._log_legend()
             for ch in t.channels:
@@ -500,9 +507,9 @@ class TwinRecording:
                     self._log(f"plan/{name}", rr.Boxes2D(centers=c, sizes=s, colors=color, radii=0.05,
                                                          labels=[f"{ends[i]} {text}" for i, _ in marked],
                                                          show_labels=False, draw_order=7.0))
-                    # the labels above the plan, one row per kind: on the boxes they would wrap
-                    self._labels(f"plan/{name}/labels", [[cx, y_top - PLAN_LABEL_ROW_M * (1 + row)] for cx, _ in c],
-                                 [f"{ends[i]} {text}" for i, _ in marked], color)
+                    # the labels above the plan (on the boxes they would wrap), one per bearer,
+                    # rows alternating between the kinds and for neighbours
+                    self._labels(f"plan/{name}/labels", *self._flag_labels(marked, ends, text, y_top, row), color)
                 else:
                     self._clear(f"plan/{name}")
                     self._clear(f"plan/{name}/labels")
@@ -515,6 +522,23 @@ class TwinRecording:
                 self._scalar_style("stiffness_fit/displacement_error_pct", "displacement error, %", None)
                 self._log("stiffness_fit/displacement_error_pct", rr.Scalars(float(error_pct)))
             self._log_flags(ends, void, change, passages_used, error_pct)
+
+    def _flag_labels(self, marked, ends: list[str], text: str, y_top: float, kind_row: int
+                     ) -> tuple[list[list[float]], list[str]]:
+        """One label per flagged bearer above the plan ("B003 void?", or "B003-cess void?" for one end);
+        a label within PLAN_LABEL_SPACING_M of the one before goes one row up, the kinds in rows of their own."""
+        by_bearer: dict[int, list[str]] = {}
+        for i, (b, _) in marked:
+            by_bearer.setdefault(b, []).append(ends[i])
+        pos, labels, last_x, lift = [], [], None, 0
+        for b in sorted(by_bearer):
+            names = by_bearer[b]
+            x = float(self.turnout.bearer_x_m[b])
+            lift = 1 - lift if last_x is not None and x - last_x < PLAN_LABEL_SPACING_M else 0
+            last_x = x
+            pos.append([x, y_top - PLAN_LABEL_ROW_M * (1 + 2 * kind_row + lift)])
+            labels.append(f"{names[0].rsplit('-', 1)[0] if len(names) > 1 else names[0]} {text}")
+        return pos, labels
 
     def _channel_ids(self) -> set[str]:
         return {c.id for c in self.turnout.channels}
@@ -540,7 +564,7 @@ class TwinRecording:
         for s, side in enumerate(SIDES):
             root = f"stiffness_profile/{side}"
             f = _profile_frame(s, xr, yr)
-            self._frame(root, f, "x along the turnout, m", "kN/mm", corner=side)
+            self._frame(root, f, "x, m", "kN/mm", corner=side)
             self._log(f"{root}/config", rr.LineStrips2D([f.to_view(self.turnout.bearer_x_m, cfg_k[:, s])],
                                                         colors=MUTED_COLOR, radii=PLOT_AXIS_RADIUS,
                                                         labels=["config"], show_labels=False, draw_order=2.0))
@@ -632,7 +656,7 @@ class TwinRecording:
         root = "passage/displacement"
         top = float(np.nanmax(d_mm)) if np.isfinite(d_mm).any() else 1.0
         f = Frame(self._x_range(xs), nice_range(0.0, top), height=PASSAGE_H)
-        self._frame(root, f, "x along the turnout, m", "mm", corner=f"{kmh:.0f} km/h")
+        self._frame(root, f, "x, m", "mm", corner=f"{kmh:.0f} km/h")
         fin = np.isfinite(d_mm)
         if fin.any():
             ci, ai = np.nonzero(fin)
@@ -701,8 +725,8 @@ class TwinRecording:
             exaggeration = (f.height / (ranges[1][1] - ranges[1][0])) / (f.width / (ranges[0][1] - ranges[0][0]))
             where = (f"{p_lo * MM:.0f} mm (dark) to {p_hi * MM:.0f} mm (yellow)" if p_hi > p_lo
                      else f"{p_lo * MM:.0f} mm")
-            self._frame(f"profiles/{part}/frame", f, "lateral y, mm", f"z, mm (x{exaggeration:.1f} vertical)",
-                        corner=f"{str(rail).replace('_', ' ')}: {where} from the nose tip")
+            self._frame(f"profiles/{part}/frame", f, "y, mm", f"z, mm (x{exaggeration:.1f} vertical)",
+                        corner=str(rail).replace("_", " "), note=f"sections {where} from the nose tip")
             return path
 
     def log_crossing(self, time_ns: int, section_position_m, vertical_change_m, dip_depth_m: float,
@@ -721,8 +745,8 @@ class TwinRecording:
             hi = float(np.nanmax(v)) if fin.any() else 0.0
             f = Frame(nice_range(float(p.min()) if p.size else 0.0, float(p.max()) if p.size else 1.0),
                       nice_range(lo, hi, include_zero=True), height=CROSSING_H)
-            self._frame("crossing/change", f, "from the nose tip, m", "vertical change, mm",
-                        corner="vs reference scan")
+            self._frame("crossing/change", f, "m", "vertical change, mm", corner="vs reference scan",
+                        note="from the nose tip, m")
             if fin.any():
                 self._log("crossing/change/sections", rr.Points2D(
                     f.to_view(p[fin], v[fin]), radii=PLOT_POINT_RADIUS, colors=SIDE_COLORS["6ft"],
@@ -734,7 +758,7 @@ class TwinRecording:
             g = Frame(nice_range(float(tx[tf].min()) if tf.any() else 0.0, float(tx[tf].max()) if tf.any() else 1.0),
                       nice_range(float(tz[tf].min()) if tf.any() else -1.0, float(tz[tf].max()) if tf.any() else 0.0),
                       top=CROSSING_H + PLOT_GAP, height=CROSSING_H)
-            self._frame("crossing/trajectory", g, "from the nose tip, m", "wheel z, mm",
+            self._frame("crossing/trajectory", g, "m", "wheel z, mm",
                         corner=f"dip {float(dip_depth_m) * MM:.2f} mm over {float(dip_length_m):.2f} m")
             if tf.any():
                 self._log("crossing/trajectory/wheel", rr.LineStrips2D([g.to_view(tx[tf], tz[tf])],
@@ -834,7 +858,7 @@ class TwinRecording:
     def _log_settlement(self, m, xr, ids, bx, st, lo, hi, dates) -> int | None:
         root = "forecast/settlement"
         f = Frame(xr, nice_range(0.0, _top(hi, st), include_zero=True), height=SETTLEMENT_H)
-        self._frame(root, f, "traffic, MGT", "settlement, mm", static=True, x_labels=dates,
+        self._frame(root, f, "MGT", "settlement, mm", static=True, x_labels=dates,
                     corner="grey: every bearer")
         final = st[-1]
         empty = rr.LineStrips2D(np.zeros((0, 0, 2)))
@@ -870,7 +894,7 @@ class TwinRecording:
 
     def _log_band(self, root: str, f: Frame, m, med, lo, hi, y_unit: str, corner: str, color: tuple,
                   dates) -> None:
-        self._frame(root, f, "traffic, MGT", y_unit, corner=corner, static=True, x_labels=dates)
+        self._frame(root, f, "MGT", y_unit, corner=corner, static=True, x_labels=dates)
         fin = np.isfinite(med)
         self._log(f"{root}/median", rr.LineStrips2D([f.to_view(m[fin], med[fin])], colors=color,
                                                     radii=PLOT_LINE_RADIUS, draw_order=5.0), static=True)
