@@ -348,7 +348,7 @@ CALIPRI = {
     "missing_measured_at.csv": ":1-11: section lacks the metadata line '# measured_at: ...'",
     "second_section_bad.csv": ":21: y = -1 mm is below the previous point's 0 (line 20)",
     "empty.csv": ": no profile section found",
-    "not_utf8.csv": ": cannot read: 'utf-8' codec can't decode",
+    "not_utf8.csv": ": not UTF-8 text (line 8)",  # the line named, not its bytes
 }
 
 

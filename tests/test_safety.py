@@ -370,3 +370,70 @@ def test_replay_with_the_wrong_turnout_is_one_line_naming_both(tmp_path):
     (bag / "truth.json").write_text("{" + SECRET)
     line = one_line_error(run("replay", str(bag), "--out", str(tmp_path / "o")), "truth.json", "not valid JSON")
     assert SECRET not in line
+
+
+# --- CALIPRI and history: duplicated or out-of-range sections refused ------------------------------
+def _scan_file(path, *, time="2026-03-14T10:22:05Z", position="0.150", rail="wing_rail", repeat=1):
+    sec = (f"# turnout_id: at_60e1_500_1in12\n# rail: {rail}\n# position_m: {position}\n# measured_at: {time}\n"
+           "# units: mm\ny,z\n-12.000,-3.2100\n-6.000,-0.5\n0.000,0.0\n6.000,-0.4\n")
+    path.write_text("# CALIPRI profile export\n" + sec * repeat)
+    return path
+
+
+def test_a_section_twice_in_one_export_is_refused(tmp_path):
+    from turnout_twin.ingest.calipri import CalipriError, read_calipri_csv
+
+    assert len(read_calipri_csv(_scan_file(tmp_path / "one.csv"))) == 1
+    with pytest.raises(CalipriError, match=r"one.csv:13-21: the same section \(rail wing_rail, position 0.15 m, 2026-03-14T10:22:05Z\) as .*one.csv:1-12: duplicated"):
+        read_calipri_csv(_scan_file(tmp_path / "one.csv", repeat=2))
+
+
+@pytest.mark.parametrize("field, value, needle", [
+    ("position", "1e9", "within 50 m of the crossing nose tip"),
+    ("position", "-75", "within 50 m"),
+    ("time", "9999-01-01T00:00:00Z", "between 1980 and 2200"),
+    ("time", "1901-01-01T00:00:00Z", "between 1980 and 2200"),
+])
+def test_out_of_range_sections_are_refused(tmp_path, field, value, needle):
+    from turnout_twin.ingest.calipri import CalipriError, read_calipri_csv
+
+    with pytest.raises(CalipriError, match=needle):
+        read_calipri_csv(_scan_file(tmp_path / "s.csv", **{field: value}))
+
+
+def _history(folder, **files):
+    folder.mkdir()
+    (folder / "history.yaml").write_text("traffic: er20_vienna\nturnout: at_60e1_500_1in12\n"
+                                         "start_time: \"2026-01-05T08:00:00Z\"\nstart_mgt: 0.0\n")
+    for name, text in files.items():
+        (folder / name).write_text(text)
+    return folder
+
+
+def test_a_history_with_a_duplicated_section_is_refused_naming_both(tmp_path):
+    from turnout_twin.config import ConfigError
+    from turnout_twin.forecast.history import load_history
+
+    h = _history(tmp_path / "h")
+    (h / "scans").mkdir()
+    _scan_file(h / "scans" / "a.csv")
+    _scan_file(h / "scans" / "a_copy.csv")  # moved the fitted C from 0.27 to 0.82
+    with pytest.raises(ConfigError, match=r"a_copy.csv.*the same section.*as .*a.csv.*duplicated"):
+        load_history(h)
+
+
+@pytest.mark.parametrize("rows, needle", [
+    ("mgt,bearer_id,side,settlement_mm\n1.0,B001,cess,1.0\n1.0,B001,cess,1.5\n", "again .first at line 2"),
+    ("mgt,bearer_id,side,settlement_mm\n1e300,B001,cess,1.0\n", "expected between start_mgt"),
+    ("mgt,bearer_id,side,settlement_mm\n-3,B001,cess,1.0\n", "expected between start_mgt"),
+    ("date,bearer_id,side,settlement_mm\n2020-01-01,B001,cess,1.0\n", "a date before start_time"),
+    ("mgt,bearer_id,side,settlement_mm\n1.0,B001,cess,1e6\n", "settlement_mm = 1e\\+06: expected within"),
+    (f"mgt,{SECRET},side,settlement_mm\n1.0,B001,cess,1.0\n", "expected the columns"),
+])
+def test_history_tables_are_checked(tmp_path, rows, needle):
+    from turnout_twin.config import ConfigError
+    from turnout_twin.forecast.history import load_history
+
+    with pytest.raises(ConfigError, match=needle) as exc:
+        load_history(_history(tmp_path / "h", **{"settlement.csv": rows}))
+    assert SECRET not in str(exc.value)

@@ -502,15 +502,19 @@ def recorded_turnout(path: str | Path) -> tuple[str, str] | None:
         if not isinstance(tid, str) or not _TURNOUT_ID.fullmatch(tid):
             raise BagError(f"{truth}: 'turnout' is {shown(tid)}; expected a turnout name")
         return tid, str(truth)
-    for m in read_bag(path, names={"geophone/raw", "accelerometer/raw"}, on_error=lambda e: None):
+    errors: list[BagError] = []
+    for m in read_bag(path, names={"geophone/raw", "accelerometer/raw"}, on_error=errors.append):
         try:
             fid = m.decode().header.frame_id
-        except BagError:
+        except BagError as exc:
+            errors.append(exc)
             continue
         if not _TURNOUT_ID.fullmatch(fid):
             raise BagError(f"{path}: {m.topic}: header.frame_id is {shown(fid)}, not a turnout name (the "
                            "contract: frame_id = turnout id); pass --turnout")
         return fid, f"{m.topic} frame_id"
+    if errors:  # nothing readable: why is the better message
+        raise errors[0]
     return None
 
 

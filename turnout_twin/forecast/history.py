@@ -28,6 +28,7 @@ constrains the change *since* m0.
 from __future__ import annotations
 
 import csv
+import io
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,8 +37,9 @@ import numpy as np
 
 from turnout_twin.config import SIDES, ConfigError, load_traffic
 from turnout_twin.config.schema import load_yaml, mapping, number, string
-from turnout_twin.ingest.calipri import (CalipriError, ProfileSection, parse_time_ns,
-                                         read_calipri_csv)
+from turnout_twin.ingest.calipri import (CalipriError, ProfileSection, format_time, parse_time_ns,
+                                         read_calipri_csv, section_key)
+from turnout_twin.inputs import InputError, read_text, shown
 from turnout_twin.ingest.crossing import CROSSING_RAILS, crossing_state
 
 __all__ = ["History", "SettlementObs", "CrossingObs", "load_history", "SERIES_GAP_S"]
@@ -88,20 +90,37 @@ class History:
         return len(self.settlement) + len(self.crossing)
 
 
+#: traffic of an observation, MGT: a crossing's life is 100-300 MGT, a line's a few thousand
+MAX_MGT = 5000.0
+#: a measured settlement or crossing change beyond this is no track that still runs trains, mm
+MAX_SETTLEMENT_MM = 500.0
+MAX_CROSSING_CHANGE_MM = 100.0
+#: history files: settlement/crossing tables and scan exports
+MAX_TABLE_BYTES = 64 << 20
+
+
+def _checked_mgt(history: History, mgt: float, where: str) -> float:
+    if not (np.isfinite(mgt) and history.start_mgt - 1e-9 <= mgt <= MAX_MGT):
+        raise ConfigError(f"{where}: at {mgt:.6g} MGT: expected between start_mgt ({history.start_mgt:g}) and "
+                          f"{MAX_MGT:g} MGT (a date before start_time, or a typo?)")
+    return mgt
+
+
 def _mgt_of(history: History, row: dict, where: str) -> float:
     if row.get("mgt") not in (None, ""):
         try:
-            return float(row["mgt"])
+            mgt = float(row["mgt"])
         except ValueError:
-            raise ConfigError(f"{where}: mgt: expected a number, got {row['mgt']!r}") from None
+            raise ConfigError(f"{where}: mgt: expected a number, got {shown(row['mgt'])}") from None
+        return _checked_mgt(history, mgt, where)
     if row.get("date") not in (None, ""):
         if history.start_time_ns is None:
             raise ConfigError(f"{where}: a date needs start_time in history.yaml")
         try:
             t = parse_time_ns(row["date"])
         except ValueError:
-            raise ConfigError(f"{where}: date: expected ISO 8601, got {row['date']!r}") from None
-        return time_to_mgt(history, t)
+            raise ConfigError(f"{where}: date: expected ISO 8601, got {shown(row['date'])}") from None
+        return _checked_mgt(history, time_to_mgt(history, t), where)
     raise ConfigError(f"{where}: expected a value in column mgt or date")
 
 
@@ -116,23 +135,30 @@ def mgt_to_time_ns(traffic, start_time_ns: int, start_mgt: float, mgt: float) ->
 
 
 def _rows(path: Path, need: tuple[str, ...]):
-    with path.open(newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
+    try:
+        text = read_text(path, max_bytes=MAX_TABLE_BYTES, what="history table (CSV)", bom=True)
+    except InputError as exc:
+        raise ConfigError(str(exc)) from None
+    reader = csv.DictReader(io.StringIO(text, newline=""))
+    try:
         cols = [c.strip() for c in (reader.fieldnames or [])]
         missing = [c for c in need if c not in cols]
         if missing or not ({"mgt", "date"} & set(cols)):
-            raise ConfigError(f"{path}: expected the columns {', '.join(need)} and mgt or date, got {', '.join(cols)}")
+            raise ConfigError(f"{path}: expected the columns {', '.join(need)} and mgt or date, got "
+                              f"{', '.join(shown(c) for c in cols[:20]) or 'none'}")
         for i, row in enumerate(reader, start=2):
-            yield i, {k.strip(): (v or "").strip() for k, v in row.items() if k is not None}
+            yield i, {k.strip(): (v or "").strip() for k, v in row.items() if isinstance(k, str)}
+    except csv.Error as exc:
+        raise ConfigError(f"{path}: line {reader.line_num}: not CSV ({exc})") from None
 
 
 def _number(text: str, where: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise ConfigError(f"{where}: expected a number, got {text!r}") from None
+        raise ConfigError(f"{where}: expected a number, got {shown(text)}") from None
     if not np.isfinite(v):
-        raise ConfigError(f"{where}: expected a finite number, got {text!r}")
+        raise ConfigError(f"{where}: expected a finite number, got {shown(text)}")
     return v
 
 
@@ -141,7 +167,11 @@ def _scan_sections(folder: Path, history: History) -> list[ProfileSection]:
     for p in sorted(folder.rglob("*.csv")):
         if p.name in ("settlement.csv", "crossing.csv"):
             continue
-        head = p.read_text(encoding="utf-8", errors="replace")[:2000]
+        try:
+            with p.open("rb") as f:  # the first lines only: a large file that is no export is not read
+                head = f.read(2000).decode("utf-8", errors="replace")
+        except OSError:
+            head = ""
         if "# rail:" not in head:
             continue
         try:
@@ -153,6 +183,15 @@ def _scan_sections(folder: Path, history: History) -> list[ProfileSection]:
     loose = {m for m in folder.rglob("*.mcap") if m.parent not in bag_dirs}
     for p in sorted(bag_dirs | loose):
         out.extend(_bag_sections(p, history))
+    # the same measurement twice (a file copied into the folder, a scan both exported and in a bag)
+    # would weigh twice in the fit: refused, naming both places
+    seen: dict[tuple, str] = {}
+    for sec in out:
+        key = section_key(sec)
+        if key in seen:
+            raise ConfigError(f"{sec.source}: the same section (rail {sec.rail}, position {sec.position_m:g} m, "
+                              f"{format_time(sec.time_ns)}) as {seen[key]}: duplicated; each section once")
+        seen[key] = sec.source
     return [s for s in out if s.rail in CROSSING_RAILS]
 
 
@@ -233,24 +272,44 @@ def load_history(path: str | os.PathLike[str]) -> History:
                 settlement_model=string(kids["settlement_model"], ("hettler", "sato")) if "settlement_model" in kids
                 else None)
     sp = folder / "settlement.csv"
+    seen_rows: dict = {}
     if sp.is_file():
         for line, row in _rows(sp, ("bearer_id", "side", "settlement_mm")):
             where = f"{sp}: line {line}"
             side = row["side"]
             if side not in SETTLEMENT_SIDES:
-                raise ConfigError(f"{where}: side: expected one of {', '.join(SETTLEMENT_SIDES)}, got {side!r}")
-            h.settlement.append(SettlementObs(_mgt_of(h, row, where), row["bearer_id"], side,
-                                              _number(row["settlement_mm"], f"{where}: settlement_mm") * 1e-3))
+                raise ConfigError(f"{where}: side: expected one of {', '.join(SETTLEMENT_SIDES)}, got {shown(side)}")
+            mm = _number(row["settlement_mm"], f"{where}: settlement_mm")
+            if abs(mm) > MAX_SETTLEMENT_MM:
+                raise ConfigError(f"{where}: settlement_mm = {mm:g}: expected within +-{MAX_SETTLEMENT_MM:g} mm")
+            obs = SettlementObs(_mgt_of(h, row, where), row["bearer_id"], side, mm * 1e-3)
+            key = (round(obs.mgt, 9), obs.bearer_id, obs.side)
+            if key in seen_rows:
+                raise ConfigError(f"{where}: {obs.bearer_id} {obs.side} at {obs.mgt:g} MGT again (first at line "
+                                  f"{seen_rows[key]}): duplicated; each observation once")
+            seen_rows[key] = line
+            h.settlement.append(obs)
     cp = folder / "crossing.csv"
+    seen_rows = {}
     if cp.is_file():
         for line, row in _rows(cp, ("crossing_change_mm",)):
             where = f"{cp}: line {line}"
-            h.crossing.append(CrossingObs(_mgt_of(h, row, where),
-                                          _number(row["crossing_change_mm"], f"{where}: crossing_change_mm") * 1e-3))
+            mm = _number(row["crossing_change_mm"], f"{where}: crossing_change_mm")
+            if not -MAX_CROSSING_CHANGE_MM <= mm <= MAX_CROSSING_CHANGE_MM:
+                raise ConfigError(f"{where}: crossing_change_mm = {mm:g}: expected within "
+                                  f"+-{MAX_CROSSING_CHANGE_MM:g} mm")
+            obs = CrossingObs(_mgt_of(h, row, where), mm * 1e-3)
+            if round(obs.mgt, 9) in seen_rows:
+                raise ConfigError(f"{where}: a crossing change at {obs.mgt:g} MGT again (first at line "
+                                  f"{seen_rows[round(obs.mgt, 9)]}): duplicated; each observation once")
+            seen_rows[round(obs.mgt, 9)] = line
+            h.crossing.append(obs)
     sections = _scan_sections(folder, h)
     if sections:
         if h.start_time_ns is None:
             raise ConfigError(f"{meta_path}: scans need start_time (to place them in MGT)")
+        for sec in sections:
+            _checked_mgt(h, time_to_mgt(h, sec.time_ns), f"{sec.source}: measured_at {format_time(sec.time_ns)}")
         series = survey_series(sections)
         ref = series[0]
         ref_mgt = time_to_mgt(h, max(s.time_ns for s in ref))

@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from turnout_twin.bags.limits import MAX_PROFILE_COORDINATE_M, MAX_PROFILE_POINTS
+from turnout_twin.inputs import MAX_CALIPRI_BYTES, InputError, read_text, shown
 from turnout_twin.interfaces import RAIL_NAMES
 
 REQUIRED_KEYS = ("rail", "position_m", "measured_at")
@@ -38,6 +40,12 @@ UNITS = {"mm": 1e-3, "m": 1.0}
 MAX_POINTS = MAX_PROFILE_POINTS
 #: largest |y| or |z| of a profile point, m (bags.limits: the same limit as for ProfileScan)
 MAX_ABS_COORDINATE_M = MAX_PROFILE_COORDINATE_M
+#: a section's position from the crossing nose tip: a crossing panel (nose, wing rails, the
+#: transition before it) spans a few metres; 50 m is beyond any turnout's crossing
+MAX_ABS_POSITION_M = 50.0
+#: measured_at: CALIPRI exists since the 2000s; beyond 2200 is a typo or a corrupt export
+EARLIEST_NS = 315_532_800 * 10**9          # 1980-01-01
+LATEST_NS = 7_258_118_400 * 10**9          # 2200-01-01
 
 
 class CalipriError(ValueError):
@@ -81,9 +89,9 @@ def read_calipri_csv(path: str | Path) -> list[ProfileSection]:
     """
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CalipriError(f"{path}: cannot read: {exc}") from exc
+        lines = read_text(path, max_bytes=MAX_CALIPRI_BYTES, what="CALIPRI export", bom=True).splitlines()
+    except InputError as exc:
+        raise CalipriError(str(exc)) from None
     sections: list[ProfileSection] = []
     meta: dict[str, tuple[str, int]] = {}
     points: list[tuple[float, float, int]] = []
@@ -114,27 +122,48 @@ def read_calipri_csv(path: str | Path) -> list[ProfileSection]:
             delimiter = ";" if ";" in line else ","
             cols = [c.strip().lower() for c in line.split(delimiter)]
             if cols[:2] != ["y", "z"]:
-                raise CalipriError(f"{path}:{no}: expected the header row 'y{delimiter}z', got {line!r}")
+                raise CalipriError(f"{path}:{no}: expected the header row 'y{delimiter}z', got {_line(line)}")
             n_cols = len(cols)
             continue
         parts = line.split(delimiter)
         if len(parts) != n_cols:
             hint = " (decimal commas need ';' as the separator)" if delimiter == "," and len(parts) > n_cols else ""
             raise CalipriError(f"{path}:{no}: expected {n_cols} values separated by {delimiter!r} as in the header, "
-                               f"got {len(parts)} in {line!r}{hint}")
+                               f"got {len(parts)} in {_line(line)}{hint}")
         try:
             vals = [float(p.strip().replace(",", ".") if delimiter == ";" else p.strip()) for p in parts[:2]]
         except ValueError:
-            raise CalipriError(f"{path}:{no}: expected numbers y{delimiter}z, got {line!r}") from None
+            raise CalipriError(f"{path}:{no}: expected numbers y{delimiter}z, got {_line(line)}") from None
         if not all(math.isfinite(v) for v in vals):
-            raise CalipriError(f"{path}:{no}: non-finite value in {line!r}")
+            raise CalipriError(f"{path}:{no}: non-finite value in {_line(line)}")
         points.append((vals[0], vals[1], no))
         if len(points) > MAX_POINTS:
             raise CalipriError(f"{path}:{no}: section has more than {MAX_POINTS} points")
     close(len(lines))
     if not sections:
         raise CalipriError(f"{path}: no profile section found")
+    seen: dict[tuple[str, float, int], str] = {}
+    for sec in sections:  # the same section twice would count twice in every fit that uses it
+        key = section_key(sec)
+        if key in seen:
+            raise CalipriError(f"{sec.source}: the same section (rail {sec.rail}, position {sec.position_m:g} m, "
+                               f"{format_time(sec.time_ns)}) as {seen[key]}: duplicated; each section once")
+        seen[key] = sec.source
     return sections
+
+
+def section_key(sec: ProfileSection) -> tuple[str, float, int]:
+    """What makes a section the same measurement: rail, position (to 0.1 mm) and time."""
+    return sec.rail, round(float(sec.position_m), 4), int(sec.time_ns)
+
+
+_VALUES_LINE = re.compile(r"[0-9eE+\-.,;\t /nNaAiIfF]{1,60}")
+
+
+def _line(line: str) -> str:
+    """A data line for an error message: as it is if it holds only number-like values (digits,
+    separators, nan/inf, n/a), else described by its length: never a line of some other file."""
+    return repr(line) if _VALUES_LINE.fullmatch(line) else shown(line)
 
 
 def _build(path: Path, first: int, last: int, meta: dict[str, tuple[str, int]],
@@ -145,22 +174,28 @@ def _build(path: Path, first: int, last: int, meta: dict[str, tuple[str, int]],
             raise CalipriError(f"{where}: section lacks the metadata line '# {key}: ...'")
     rail, rail_line = meta["rail"]
     if rail not in RAIL_NAMES:
-        raise CalipriError(f"{path}:{rail_line}: rail: expected one of {list(RAIL_NAMES)}, got {rail!r}")
+        raise CalipriError(f"{path}:{rail_line}: rail: expected one of {list(RAIL_NAMES)}, got {shown(rail)}")
     pos_text, pos_line = meta["position_m"]
     try:
         position = float(pos_text)
     except ValueError:
         position = math.nan
     if not math.isfinite(position):
-        raise CalipriError(f"{path}:{pos_line}: position_m: expected a number in m (finite), got {pos_text!r}")
+        raise CalipriError(f"{path}:{pos_line}: position_m: expected a number in m (finite), got {shown(pos_text)}")
+    if abs(position) > MAX_ABS_POSITION_M:
+        raise CalipriError(f"{path}:{pos_line}: position_m = {position:g} m: expected within "
+                           f"{MAX_ABS_POSITION_M:g} m of the crossing nose tip (the crossing panel)")
     time_text, time_line = meta["measured_at"]
     try:
         time_ns = parse_time_ns(time_text)
     except ValueError:
-        raise CalipriError(f"{path}:{time_line}: measured_at: expected an ISO 8601 time, got {time_text!r}") from None
+        raise CalipriError(f"{path}:{time_line}: measured_at: expected an ISO 8601 time, got {shown(time_text)}") from None
+    if not EARLIEST_NS <= time_ns <= LATEST_NS:
+        raise CalipriError(f"{path}:{time_line}: measured_at {format_time(time_ns)}: expected a time between "
+                           f"{format_time(EARLIEST_NS)[:4]} and {format_time(LATEST_NS)[:4]}")
     unit_text, unit_line = meta.get("units", ("mm", first))
     if unit_text not in UNITS:
-        raise CalipriError(f"{path}:{unit_line}: units: expected one of {sorted(UNITS)}, got {unit_text!r}")
+        raise CalipriError(f"{path}:{unit_line}: units: expected one of {sorted(UNITS)}, got {shown(unit_text)}")
     if len(points) < 2:
         raise CalipriError(f"{where}: section at {position} m has {len(points)} points (need at least 2)")
     arr = np.asarray([p[:2] for p in points], dtype=float) * UNITS[unit_text]
