@@ -102,11 +102,6 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
         raise OutputError(f"{out}: inside the bag {bag}; choose an output folder outside it")
     # the bag's turnout (truth.json or frame_id, a name, never a path) must be the one asked for
     turnout = turnout_for_bag(bag, turnout)
-    # a new or empty folder, or one of an earlier replay: its results (and state) are removed, so
-    # nothing of that run is left beside the new one; anything else is refused untouched
-    stale = claim_dir(out, OUTPUT_KIND, what="replay output folder")
-    if stale:
-        print(f"replay: removed {len(stale)} file(s) of an earlier replay in {out}", file=sys.stderr, flush=True)
     rrd = confined(out, "twin.rrd")
     state_dir = confined(out, "state")
     ov: dict[str, object] = {"use_sim_time": True, "sensor_qos": "replay", "turnout": turnout,
@@ -118,6 +113,11 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
                              "replay_first_block_ns": first_block_stamps(bag)}
     ov.update(overrides or {})
     spec = GraphSpec(params=params, overrides=ov, **({"nodes": tuple(nodes)} if nodes else {}))
+    # everything checked: now the folder. New or empty, or one of an earlier replay: its results (and
+    # state) are removed, so nothing of that run is left beside the new one; anything else is refused
+    stale = claim_dir(out, OUTPUT_KIND, what="replay output folder")
+    if stale:
+        print(f"replay: removed {len(stale)} file(s) of an earlier replay in {out}", file=sys.stderr, flush=True)
     expected = [spec.fqn(n) for n in spec.nodes]
     t0 = time.monotonic()
     graph = None

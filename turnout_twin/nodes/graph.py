@@ -74,6 +74,29 @@ def check_namespace(ns: str) -> str:
                      "(not starting with a digit), no trailing /")
 
 
+def check_params_file(path: Path) -> None:
+    """A ROS 2 parameter file read once here with the config limits (size, aliases, depth, duplicate
+    keys) and its layout checked, so that a bad file is one line, not a traceback from every node.
+
+    Raises:
+        GraphError: naming the file and the problem (never its content).
+    """
+    from turnout_twin.config.errors import ConfigError
+    from turnout_twin.config.schema import parse_yaml
+    from turnout_twin.inputs import MAX_CONFIG_BYTES, InputError, read_text
+
+    try:
+        doc = parse_yaml(read_text(path, max_bytes=MAX_CONFIG_BYTES, what="graph parameter file"), str(path))
+    except (InputError, ConfigError) as exc:
+        raise GraphError(str(exc)) from None
+    if not isinstance(doc, dict) or not doc:
+        raise GraphError(f"{path}: expected a ROS 2 parameter file (node name: {{ros__parameters: {{...}}}})")
+    for node, entry in doc.items():
+        if not isinstance(node, str) or not isinstance(entry, dict) or not isinstance(entry.get("ros__parameters"), dict):
+            raise GraphError(f"{path}: each entry must be `NODE: {{ros__parameters: {{name: value}}}}`; "
+                             f"{'an entry' if not isinstance(node, str) else repr(node[:40])} is not")
+
+
 def ros_value(v: object) -> str:
     """A parameter override value as `-p name:=value` expects it (YAML)."""
     if isinstance(v, bool):
@@ -101,6 +124,7 @@ class GraphSpec:
             raise GraphError(f"unknown node(s) {unknown}; known: {sorted(NODE_MODULES)}")
         self.namespace = check_namespace(self.namespace)
         self.params_path = params_file(self.params)
+        check_params_file(self.params_path)
 
     def fqn(self, node: str) -> str:
         return f"{self.namespace.rstrip('/')}/{node}"
