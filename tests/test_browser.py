@@ -75,3 +75,39 @@ def test_report_renders_with_its_images(shots):
     assert [i["alt"] for i in r["images"]] == ["stiffness", "settlement", "crossing"]
     for i in r["images"]:
         assert i["complete"] and i["width"] > 500 and i["height"] > 200, i
+
+
+def test_live_stream_updates_as_trains_pass(tmp_path):
+    """``--view``: the viewer on the recording's gRPC stream (127.0.0.1) shows new passages as they come."""
+    from test_viz import HOUR, T0, _estimate, _passage
+    from turnout_twin.viz.webview import _free_port
+
+    turnout = load_turnout("uk_56e1_1in13_usp")
+    rec = TwinRecording(turnout, recording_id="viz-live", serve_port=_free_port())
+
+    def train(n: int) -> None:
+        p = _passage(turnout)
+        p.update(passage_id=f"live-{n}", speed_m_per_s=15.0 + 5 * n)
+        rec.log_passage(T0 + n * HOUR, **p)
+        rec.log_stiffness(T0 + n * HOUR + 1, **_estimate(turnout, 1.0 - 0.1 * n), passages_used=n + 1,
+                          error_pct=1.0)
+        rec.flush()
+
+    try:
+        rec.log_layout()
+        train(0)
+        with WebViewer(None, tmp_path / "viewer", connect=rec.uri) as viewer, Browser() as browser:
+            page = browser.page()
+            page.goto(viewer.url)
+            page.wait_for_selector("canvas", timeout=60_000)
+            before, after = tmp_path / "live_1.png", tmp_path / "live_3.png"
+            browser.settle(page, before, min_wait_s=10.0, timeout_s=120.0, shots=4)
+            train(1)
+            train(2)
+            browser.settle(page, after, min_wait_s=1.0, timeout_s=60.0)
+            page.close()
+        # the trackbed tab is open: the plan's colours, the profile and the time series moved on
+        changed = image_difference(before, after, TAB_AREA)
+        assert changed > MIN_CHANGED, f"{100 * changed:.2f} % of the pixels changed after two more trains"
+    finally:
+        rec.close()
