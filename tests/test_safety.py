@@ -172,9 +172,19 @@ def test_make_campaign_sqlite3_works_and_reads_back(tmp_path):
     assert (tmp_path / "b" / "b.db3").is_file()
 
 
+def tiny_bag(path: Path, frame_id: str = "uk_56e1_1in13_usp") -> Path:
+    """A real bag of one geophone block (what the checks before a replay read)."""
+    from turnout_twin.bags import BagWriter, sensor_block
+
+    with BagWriter(path) as w:
+        w.write("geophone/raw", sensor_block(stamp_ns=10**18, turnout_id=frame_id, sensor_kind="geophone",
+                                             channel_ids=["B001-cess"], sample_rate_hz=500.0,
+                                             data=np.zeros((1, 10), np.float32)), 10**18)
+    return path
+
+
 def test_replay_into_a_foreign_folder_is_refused_before_the_graph_starts(tmp_path):
-    bag = tmp_path / "bag"
-    bag.mkdir()
+    bag = tiny_bag(tmp_path / "bag")
     (bag / "truth.json").write_text(json.dumps({"turnout": "uk_56e1_1in13_usp"}))
     out = tmp_path / "out"
     out.mkdir()
@@ -359,8 +369,7 @@ def test_two_swapped_channels_are_flagged_and_the_speed_stays_right(site):
 
 
 def test_replay_with_the_wrong_turnout_is_one_line_naming_both(tmp_path):
-    bag = tmp_path / "bag"
-    bag.mkdir()
+    bag = tiny_bag(tmp_path / "bag")
     (bag / "truth.json").write_text(json.dumps({"turnout": "uk_56e1_1in13_usp"}))
     one_line_error(run("replay", str(bag), "--turnout", "at_60e1_500_1in12", "--out", str(tmp_path / "o")),
                    "'uk_56e1_1in13_usp'", "'at_60e1_500_1in12'")
