@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -56,7 +57,19 @@ def browser_missing() -> str | None:
 
 
 def rerun_executable() -> str:
-    """The ``rerun`` CLI of this interpreter's environment (the version the recording was written with)."""
+    """The ``rerun`` CLI of this interpreter's environment (the version the recording was written with).
+
+    The binary itself (``rerun_cli/rerun``), not the console script, which runs it as a child
+    process: stopping the script would leave the viewer running.
+    """
+    try:
+        import rerun_cli
+
+        binary = Path(rerun_cli.__file__).parent / "rerun"
+        if binary.exists():
+            return str(binary)
+    except ImportError:
+        pass
     here = Path(sys.executable).parent / "rerun"
     found = str(here) if here.exists() else shutil.which("rerun")
     if not found:
@@ -137,8 +150,9 @@ class WebViewer:
                 "--web-viewer-port", str(self.web_port), "--port", str(self.grpc_port)]
         log = open(self.log_path, "wb")
         try:
+            # a session of its own: close() stops the viewer and anything it started, and nothing else
             self._proc = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                          stdin=subprocess.DEVNULL)
+                                          stdin=subprocess.DEVNULL, start_new_session=True)
         finally:
             log.close()
         deadline = time.monotonic() + timeout_s
@@ -159,14 +173,20 @@ class WebViewer:
             return "(no log)"
 
     def close(self) -> None:
-        if self._proc is not None and self._proc.poll() is None:
-            self._proc.terminate()
+        """Stop the viewer's process group (the process started here and its children)."""
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        for sig, wait_s in ((signal.SIGTERM, 10), (signal.SIGKILL, 10)):
             try:
-                self._proc.wait(timeout=10)
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                proc.wait(timeout=wait_s)
+                break
             except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait(timeout=10)
-        self._proc = None
+                continue
 
     def __enter__(self) -> "WebViewer":
         return self.start()
