@@ -58,6 +58,7 @@ def bounded(lo: float, hi: float, unit: str, *, integer: bool = False, lo_open: 
                 f"{unit}, got {text[:40]}")
         return v
     parse.__name__ = "number" if not integer else "integer"
+    parse.bounds = (lo, hi)  # type: ignore[attr-defined]  - for tests and docs
     return parse
 
 

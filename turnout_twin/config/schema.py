@@ -121,8 +121,9 @@ def parse_yaml(text: str, label: str) -> Any:
     Raises:
         ConfigError: naming `label` and the line, never the text.
     """
-    loader = _Loader(text)
+    loader = None
     try:
+        loader = _Loader(text)  # checks the characters already (a control character is a ReaderError)
         root = loader.get_single_node()
         if root is None:
             return None
@@ -139,6 +140,9 @@ def parse_yaml(text: str, label: str) -> Any:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
         problem = getattr(exc, "problem", None) or type(exc).__name__
+        if isinstance(exc, yaml.reader.ReaderError):
+            line = text[:exc.position].count("\n") + 1
+            where, problem = f"line {line}", f"character #x{exc.character:04x} is not allowed in YAML"
         if isinstance(exc, yaml.constructor.ConstructorError):
             if str(problem).startswith("duplicate key"):
                 raise ConfigError(f"{label}: {problem} at {where}: each key once", file=label) from None
@@ -146,7 +150,8 @@ def parse_yaml(text: str, label: str) -> Any:
                               f"plain YAML, read with safe loading", file=label) from None
         raise ConfigError(f"{label}: YAML syntax error at {where}: {problem}", file=label) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def load_yaml(path: Path, label: str) -> Node:
