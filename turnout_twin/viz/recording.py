@@ -68,7 +68,7 @@ RAIL_RADIUS_M = 0.05           # rail lines, drawn width
 OUTLINE_RADIUS_M = 0.015       # bearer outlines
 CHANNEL_INSET_M = 0.3          # sensors are drawn this far in from the bearer end (geophones sit near the end)
 PLAN_MARGIN_M = 2.0            # view bounds around the turnout
-PLAN_LABEL_ROW_M = 0.8         # labels of flagged ends above the plan, two rows per kind
+PLAN_LABEL_ROW_M = 1.5         # labels of flagged ends above the plan, two rows per kind
 PLAN_LABEL_SPACING_M = 5.0     # closer flagged bearers alternate between the two rows
 PLAN_TICK_GAP_M = 0.9          # x tick labels under the longest bearer (stretched metres)
 LEGEND_GAP_M = 2.6             # colour bar below the x tick labels (stretched metres)
@@ -859,7 +859,7 @@ class TwinRecording:
         root = "forecast/settlement"
         f = Frame(xr, nice_range(0.0, _top(hi, st), include_zero=True), height=SETTLEMENT_H)
         self._frame(root, f, "MGT", "settlement, mm", static=True, x_labels=dates,
-                    corner="grey: every bearer")
+                    corner="grey: every bearer; colours: nearest the nose")
         final = st[-1]
         empty = rr.LineStrips2D(np.zeros((0, 0, 2)))
         if not ids or not np.isfinite(final).any():
@@ -961,7 +961,7 @@ class TwinRecording:
             rrb.Spatial2DView(origin="crossing", name="Crossing geometry: change vs reference, wheel trajectory",
                               visual_bounds=bounds((0.0, 0.0, PLOT_WIDTH, 2 * CROSSING_H + PLOT_GAP))),
             series("crossing_state", "Crossing state, mm", legend=True),
-            column_shares=[2, 2, 1], name="Crossing")
+            column_shares=[4, 4, 3], name="Crossing")
         return rrb.Blueprint(
             rrb.Vertical(rrb.Tabs(trackbed, forecast, crossing, active_tab=0),
                          rrb.TextLogView(origin="log", name="Log"), row_shares=[6, 1]),
@@ -1023,7 +1023,9 @@ def _date_labels(xr: tuple[float, float], m: np.ndarray, days: np.ndarray | None
     if days is None or m.size < 2 or not np.all(np.isfinite(days)):
         return None
     xt = ticks(*xr)
-    xt = xt[(xt >= m.min()) & (xt <= m.max())]
+    # a tick just before the first step (0 MGT, the forecast starting at the traffic carried so far) is its start
+    slack = 0.02 * (xr[1] - xr[0])
+    xt = xt[(xt >= m.min() - slack) & (xt <= m.max())]
     d = np.interp(xt, m, days)
     dates = [str(np.datetime64(int(time_ns) + int(round(v * DAY_NS)), "ns").astype("datetime64[D]")) for v in d]
     return xt, dates
