@@ -22,20 +22,10 @@ import pytest
 pytestmark = pytest.mark.ros
 
 CLI = [str(Path(sys.executable).with_name("turnout-twin"))]
-# calibrate on the 2 passages, plain quasi-static model, a 1-sample forecast: a graph run of ~10 s
-FAST_PARAMS = """
-/**/stiffness:
-  ros__parameters:
-    calibration_passages: 2
-    dynamic_correction: false
-/**/forecast:
-  ros__parameters:
-    samples: 1
-    horizon_mgt: 1.0
-/**/profile:
-  ros__parameters:
-    series_gap_h: 0.1
-"""
+# no calibration (it needs 3 passages, the bag has 2: the stiffness node keeps them pending in its state
+# file), so a graph run takes ~10 s; what is compared: the passages (in that state file), the crossing
+FAST_PARAMS = {"stiffness": {"calibration_passages": 3, "dynamic_correction": False},
+               "forecast": {"samples": 1, "horizon_mgt": 1.0}, "profile": {"series_gap_h": 0.1}}
 
 
 @pytest.fixture(scope="module")
@@ -51,10 +41,13 @@ def bag(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def params(tmp_path_factory):
-    base = (Path(__file__).resolve().parents[1] / "config" / "graph" / "default.yaml").read_text()
+    import yaml
+
+    doc = yaml.safe_load((Path(__file__).resolve().parents[1] / "config" / "graph" / "default.yaml").read_text())
+    for node, values in FAST_PARAMS.items():
+        doc[f"/**/{node}"]["ros__parameters"].update(values)
     p = tmp_path_factory.mktemp("params") / "fast.yaml"
-    # a ROS parameter file merges repeated node entries: the later keys win
-    p.write_text(base + FAST_PARAMS)
+    p.write_text(yaml.safe_dump(doc))
     return p
 
 
@@ -81,7 +74,9 @@ def gone(pid: int) -> bool:
 
 
 def results(out: Path) -> dict:
-    return {name: json.loads((out / f"{name}.json").read_text()) for name in ("stiffness", "forecast", "crossing")}
+    state = json.loads((out / "state" / "stiffness_uk_56e1_1in13_usp.json").read_text())
+    return {"crossing": json.loads((out / "crossing.json").read_text()), "passages": state["pending"],
+            "handled": state["handled"]}
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL, signal.SIGINT], ids=lambda s: s.name)
@@ -119,13 +114,19 @@ def test_two_replays_at_once_both_finish_with_the_results_of_one_alone(bag, para
     assert alone.returncode == 0, alone.stderr
     a, b = (start_replay(bag, tmp_path / n, params, tmp_path / f"{n}.err") for n in ("a", "b"))
     docs = []
-    for p, n in ((a, "a"), (b, "b")):
-        out, _ = p.communicate(timeout=300)
-        assert p.returncode == 0, (tmp_path / f"{n}.err").read_text()
-        docs.append(json.loads(out))
+    try:
+        for p, n in ((a, "a"), (b, "b")):
+            out, _ = p.communicate(timeout=300)
+            assert p.returncode == 0, (tmp_path / f"{n}.err").read_text()
+            docs.append(json.loads(out))
+    finally:
+        for p in (a, b):  # a failed wait must not leave a replay running (it stops its own nodes)
+            if p.poll() is None:
+                p.terminate()
+                p.wait(60)
     assert docs[0]["domain_id"] != docs[1]["domain_id"]
     ref = results(tmp_path / "alone")
-    assert ref["stiffness"]["passages_used"] == 2
+    assert len(ref["passages"]) == 2 and len(ref["handled"]) == 2 and ref["crossing"]["sections"]
     for n, doc in zip("ab", docs):
         assert doc["passages"] == 2 and doc["passages_unique"] == 2
         assert set(doc["exit_codes"].values()) == {0}
@@ -147,7 +148,12 @@ def test_a_full_disk_ends_the_replay_within_seconds_naming_the_cause(bag, params
         err = tmp_path / "stderr"
         t0 = time.monotonic()
         p = start_replay(bag, disk / "out", params, err)
-        p.communicate(timeout=300)
+        try:
+            p.communicate(timeout=300)
+        finally:
+            if p.poll() is None:
+                p.terminate()
+                p.wait(60)
         print(f"full disk: replay ended after {time.monotonic() - t0:.1f} s")
         lines = [ln for ln in err.read_text().splitlines() if ln.startswith("turnout-twin replay:")]
         assert p.returncode == 1
