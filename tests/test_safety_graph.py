@@ -222,3 +222,50 @@ def test_a_bag_of_another_turnout_is_refused_naming_both(tmp_path):
     for fid in ("../../etc/passwd", "/tmp/x.yaml", "a b"):
         with pytest.raises(BagError, match="not a turnout name"):
             turnout_for_bag(bag_with(fid, f"p{abs(hash(fid))}"), None)
+
+
+def test_a_second_live_run_on_the_same_domain_is_refused_and_the_first_stops_clean(tmp_path):
+    from turnout_twin.rosenv import claim_domain
+
+    with claim_domain() as c:  # a domain nobody holds now
+        domain = c.domain_id
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
+    err = tmp_path / "first.err"
+    first = subprocess.Popen(CLI + ["run", "--rrd", str(tmp_path / "live.rrd")], env=env,
+                             stderr=open(err, "w"), stdout=subprocess.DEVNULL)  # noqa: SIM115
+    try:
+        assert wait_for(lambda: "nodes in /turnout" in err.read_text() or first.poll() is not None, 60), \
+            err.read_text()
+        kids = psutil.Process(first.pid).children()
+        assert len(kids) == 5
+        # the rerun node (the slowest to start) has opened its recording: the graph is up
+        assert wait_for(lambda: (tmp_path / "live.rrd").is_file(), 60)
+        second = subprocess.run(CLI + ["run"], env=env, capture_output=True, text=True, timeout=60)
+        assert second.returncode == 1
+        assert second.stderr.strip().splitlines() == [
+            f"turnout-twin run: error: DDS domain {domain} is in use by another turnout-twin run (pid {first.pid}); "
+            "stop it or set ROS_DOMAIN_ID to another domain"]
+        first.send_signal(signal.SIGTERM)
+        assert first.wait(60) == 0, err.read_text()
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert wait_for(lambda: all(gone(k.pid) for k in kids), 30)
+    text = err.read_text()
+    assert "stopped (ingest=0, profile=0, stiffness=0, forecast=0, rerun=0)" in text and "Traceback" not in text
+
+
+def test_a_run_stopped_while_its_nodes_start_is_quiet(tmp_path):
+    err = tmp_path / "err"
+    p = subprocess.Popen(CLI + ["run"], stderr=open(err, "w"), stdout=subprocess.DEVNULL)  # noqa: SIM115
+    try:
+        assert wait_for(lambda: "nodes in /turnout" in err.read_text() or p.poll() is not None, 60), err.read_text()
+        kids = psutil.Process(p.pid).children()
+        p.send_signal(signal.SIGINT)  # Ctrl-C at once: the nodes are still importing
+        assert p.wait(60) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert wait_for(lambda: all(gone(k.pid) for k in kids), 30)
+    text = err.read_text()
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text

@@ -9,3 +9,23 @@ from __future__ import annotations
 from turnout_twin import rosenv as _rosenv
 
 _rosenv.configure()
+
+
+def _quiet_stop_while_starting() -> None:
+    """A node process started by a graph runner and stopped (SIGINT/SIGTERM) while it is still
+    importing rclpy, rerun, numba...: nothing to clean up yet, so a quiet exit 0 rather than a
+    KeyboardInterrupt traceback in its log. run_node puts the usual handlers back before rclpy.init."""
+    import os
+    import signal
+
+    if not os.environ.get(_rosenv.PARENT_PID_VAR, "").isdigit():
+        return
+
+    def stop(signum, frame):  # noqa: ARG001
+        os._exit(0)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, stop)
+
+
+_quiet_stop_while_starting()

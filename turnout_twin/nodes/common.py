@@ -267,6 +267,10 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     global _STANDALONE
     _STANDALONE = True
     die_with_parent()
+    # the usual handlers again (turnout_twin.nodes exits quietly while a node is starting): rclpy
+    # installs its own on top of them, and a stop from here on is a clean shutdown
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     node = None
