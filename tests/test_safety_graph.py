@@ -256,8 +256,12 @@ def test_a_second_live_run_on_the_same_domain_is_refused_and_the_first_stops_cle
 
 
 def test_a_run_stopped_while_its_nodes_start_is_quiet(tmp_path):
+    from turnout_twin.rosenv import claim_domain
+
+    with claim_domain() as c:  # not the test session's own domain, which this process holds
+        env = {**os.environ, "ROS_DOMAIN_ID": str(c.domain_id)}
     err = tmp_path / "err"
-    p = subprocess.Popen(CLI + ["run"], stderr=open(err, "w"), stdout=subprocess.DEVNULL)  # noqa: SIM115
+    p = subprocess.Popen(CLI + ["run"], env=env, stderr=open(err, "w"), stdout=subprocess.DEVNULL)  # noqa: SIM115
     try:
         assert wait_for(lambda: "nodes in /turnout" in err.read_text() or p.poll() is not None, 60), err.read_text()
         kids = psutil.Process(p.pid).children()

@@ -230,7 +230,10 @@ class GraphProcesses:
 
     def _stop(self, names: list[str], timeout_s: float) -> dict[str, int | None]:
         procs = {n: self.procs[n] for n in names if n in self.procs}
-        for sig, wait in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        # SIGTERM first: a running node shuts down cleanly on it (rclpy's handler, as on SIGINT), and a
+        # node still in interpreter start-up (before any handler of ours) ends silently instead of
+        # printing a KeyboardInterrupt from the middle of an import
+        for sig, wait in ((signal.SIGTERM, timeout_s), (signal.SIGINT, 5.0), (signal.SIGKILL, 5.0)):
             alive = [p for p in procs.values() if p.poll() is None]
             if not alive:
                 break
