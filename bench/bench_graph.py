@@ -42,7 +42,7 @@ def core_baseline() -> float:
     passages = passages_from_bag(BAG, turnout, vehicles).passages
     cal = calibrate(turnout, passages[:4], vehicles, settings=settings)
     tracker = tracker_from_calibration(cal, settings)
-    _, tm, channel_end = calibration_track(turnout, settings.approach_m)
+    _, tm, channel_end = calibration_track(turnout, settings.approach_m, settings.departure_m)
     track_passages(tracker, cal, passages, tm, channel_end)
     b = [tm.bearer_ids.index(bid) for bid in turnout.bearer_ids]
     state = initial_state(turnout, trackbed_stiffness_n_per_m=tracker.stiffness_n_per_m[b],

@@ -6,10 +6,16 @@ Prints, on the bundled demo campaign (uk_56e1_1in13_usp with 25 m approach track
 - the full calibration wall time; target <= 30 s;
 - the model evaluation (all load cases of one passage, with sensitivities) against a
   straightforward baseline measured in the same run: static_response for the cases plus
-  one full static_sensitivity per case's active set, as the ratio baseline / twin.
+  one full static_sensitivity per case's active set, as the ratio baseline / twin;
+- the independent hidden-truth suite (tests/independent: its own FE, sensor model and bag
+  writer) as a table per case: median |error|, bias, max error, 2-sigma coverage, soft
+  bearer found, voids flagged, time per passage. `--suite-only` skips the demo part,
+  `--cases a,b` runs some cases. Bags are written once under out/bench_independent/.
 """
 from __future__ import annotations
 
+import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -37,7 +43,46 @@ def baseline_predict(m, tm, log_k):
     return z, jac
 
 
+def suite(cases: list[str]) -> None:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from independent.evaluate import run_case
+
+    root = Path(__file__).resolve().parents[1] / "out" / "bench_independent"
+    root.mkdir(parents=True, exist_ok=True)
+    head = (f"| {'case':28s} | median abs err % | bias % | max err % | 2-sigma cover % | soft bearer err % "
+            f"| softest found | voids flagged (true) | s / passage |")
+    rows = []
+    t_all = time.perf_counter()
+    for i, name in enumerate(cases):
+        r = run_case(name, root)
+        soft = f"{r['soft_error_pct']:+.1f}" if "soft_error_pct" in r else "-"
+        found = ("yes" if r.get("soft_found") else "NO") if "soft_found" in r else "-"
+        rows.append(f"| {name:28s} | {r['median_abs_error_pct']:16.1f} | {r['bias_pct']:+6.1f} | "
+                    f"{r['max_abs_error_pct']:9.1f} | {r['coverage_2sigma_pct']:15.0f} | {soft:>17s} | {found:13s} | "
+                    f"{','.join(r['voids_flagged']) or 'none'} ({','.join(r['voids_true']) or 'none'}) | "
+                    f"{r['per_passage_s']:.1f} |")
+        done = time.perf_counter() - t_all
+        print(f"[bench] {name}: {r['wall_time_s']:.0f} s ({i + 1}/{len(cases)}, ETA "
+              f"{done / (i + 1) * (len(cases) - i - 1):.0f} s)", file=sys.stderr, flush=True)
+    print(head)
+    print("|" + "---|" * 9)
+    print("\n".join(rows))
+
+
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--suite-only", action="store_true")
+    ap.add_argument("--cases", default=None, help="comma-separated suite cases (default: all)")
+    args = ap.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from independent.suite import SUITE
+
+    if not args.suite_only:
+        demo()
+    suite(args.cases.split(",") if args.cases else list(SUITE))
+
+
+def demo() -> None:
     t = load_turnout("uk_56e1_1in13_usp")
     vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
     found = passages_from_bag(BAG, t, vehicles)
@@ -46,7 +91,7 @@ def main() -> None:
     t0 = time.perf_counter()
     cal = calibrate(t, passages, vehicles, settings=s)
     t_cal = time.perf_counter() - t0
-    _, tm, ends = calibration_track(t, s.approach_m)
+    _, tm, ends = calibration_track(t, s.approach_m, s.departure_m)
     n_ends = tm.tb_k.size
     timings = {}
     for it in (3, 1):

@@ -41,6 +41,7 @@ from turnout_twin.stiffness.measurements import (
     predict,
 )
 from turnout_twin.stiffness.tracker import soft_end_flags
+from turnout_twin.vti.errors import VTIError
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,28 @@ class CalibrationSettings:
     tolerance: float = 1e-4         # relative change of cost / ln k at which the fit stops (1e-5: same result, +30 % time)
     loss: str = "soft_l1"
     f_scale: float = 2.0
+    min_stiffness_kn_per_mm: float = 0.5    # physical range of a trackbed end: a hanging bearer ...
+    max_stiffness_kn_per_mm: float = 2000.0  # ... to a bearer on rock or a slab
+    # consider parameters (not fitted, carried in the uncertainty): the mean axle load of a
+    # consist against its config (passengers, fuel: assumption 3 %), and the model's overall
+    # compliance against the site's (rail shear flexibility, pads: Euler-Bernoulli against
+    # Timoshenko rail is ~5 % of bearer deflection on 60E1; assumption 3 %)
+    load_log_std: float = 0.03
+    compliance_log_std: float = 0.03
+    model_discrepancy: bool = True          # learn a discrepancy std from the residuals
+    departure_m: float = 10.0               # track modelled after the last bearer (the line goes on; e^-(beta x) < 1e-4 there)
+    # void or soft (VoidEvidence): the gap model must lower chi2 by this much (about 3 sigma
+    # for one extra parameter) and the gap be this many std above zero and at least min_evident_gap_m
+    void_evidence_chi2: float = 9.0
+    void_gap_sigmas: float = 3.0
+    min_evident_gap_m: float = 0.1e-3
+    void_load_ratio: float = 1.3            # loads differing by this factor make a load exponent
+    void_load_exponent_drop: float = 0.15   # a void's exponent below its neighbours' by this much
+    max_void_tests: int = 6
+    # below this equivalent stiffness an end is not soft ballast but hanging (seed 004's voided
+    # bearer 3 read 3.6 kN/mm; the softest ballast ends there 12-16 kN/mm)
+    hanging_below_kn_per_mm: float = 6.0
+    max_active_set_iterations: int | None = None  # None: the VTI default (vti.static)
 
 
 @dataclass
@@ -86,17 +109,26 @@ class CalibrationResult:
     passages_used: int = 0
     wall_time_s: float = 0.0
     nfev: int = 0
+    soft_ends: np.ndarray | None = None              # (n, 2) ends far softer than their neighbours
+    void_evidence: list[VoidEvidence] = field(default_factory=list)
+    degraded: list[str] = field(default_factory=list)  # stages that fell back, with the reason
+    load_log: np.ndarray | None = None               # per measurement set ln(actual / configured load)
+    discrepancy_log_std: float = 0.0
 
     @property
     def stiffness_n_per_m(self) -> np.ndarray:
         return np.exp(self.log_k)
 
 
-def calibration_track(turnout: Turnout, approach_m: float):
-    """The turnout with approach track, as a vti.TrackModel, and channel id -> flat end index."""
+def calibration_track(turnout: Turnout, approach_m: float, departure_m: float | None = None):
+    """The turnout with approach and departure track, as a vti.TrackModel, and channel id -> flat end index.
+
+    The line goes on beyond a turnout's first and last bearer: modelling the rail as ending
+    there would make the end bearers carry a cantilever's load and bias them.
+    """
     from turnout_twin.vti import TrackModel
 
-    ext = turnout.with_approach_track(approach_m, 0.0)
+    ext = turnout.with_approach_track(approach_m, approach_m if departure_m is None else departure_m)
     tm = TrackModel.from_turnout(ext.with_trackbed(void_gap_m=np.zeros((ext.n_bearers, 2))))
     ends = {c.id: tm.bearer_ids.index(c.bearer_id) * 2 + c.side_index for c in turnout.channels}
     return ext, tm, ends
@@ -176,16 +208,52 @@ def _regularisation(observed: np.ndarray, s: CalibrationSettings, skip: np.ndarr
     return np.array(rows)
 
 
+class FitFailure(RuntimeError):
+    """A least-squares solve that could not be completed (the model failed at a trial point)."""
+
+
+@dataclass
+class FitOutcome:
+    """One least-squares solve: ln k (2n,), gaps (n, 2), their standard deviations, the load factors."""
+
+    log_k: np.ndarray
+    gap_m: np.ndarray
+    log_k_std: np.ndarray             # (n, 2), model discrepancy included
+    gap_std_m: np.ndarray             # (n, 2)
+    load_log: np.ndarray              # (sets,) ln(actual / configured axle load) per measurement set
+    cost: float                       # robust cost of the solution (0.5 sum rho(r^2))
+    data_chi2: float                  # sum of squared normalised data residuals
+    n_data: int
+    discrepancy_log_std: float        # model discrepancy learned from the residuals, ln units
+    nfev: int
+
+
 def _fit(tm, sets: Sequence[Measurements], corr: Sequence[np.ndarray], theta0: np.ndarray, prior: np.ndarray,
          gap_ends: np.ndarray, s: CalibrationSettings, x_init: np.ndarray | None = None,
-         observed: np.ndarray | None = None, skip: np.ndarray | None = None):
-    """One least-squares solve. Unknowns: ln k for all ends, then g for gap_ends."""
+         observed: np.ndarray | None = None, skip: np.ndarray | None = None) -> FitOutcome:
+    """One least-squares solve. Unknowns: ln k for all ends, then g for gap_ends.
+
+    ln k is bounded to a physical range, so a trial step cannot send an end to 1e-12 or
+    1e75 N/m. The axle loads (the vehicle configs' static loads, which a train departs from
+    by its passengers and fuel) and the model's overall compliance (rail shear, pad) are
+    *consider* parameters: not fitted (the shape of a measured deflection line would then
+    trade them against the stiffness, and a 1 % difference of shape between the twin's
+    rail and the site's would move both by tens of per cent), but their prior uncertainty
+    is carried into the covariance through the sensitivity of the solution to them
+    (Schmidt's consider covariance). A model discrepancy learned from the residual scatter
+    beyond the measurement uncertainty is added in quadrature to every group's std.
+
+    Raises:
+        FitFailure: the model could not be evaluated at a trial point (a bilinear active set
+            that did not settle, a non-positive predicted deflection, a singular matrix).
+    """
     n2 = theta0.size
     obs = np.zeros((n2 // 2, 2), bool) if observed is None else observed
     reg = _regularisation(obs, s, skip)
     n_g = gap_ends.size
     y = [m.log_value - c for m, c in zip(sets, corr)]
     w = [1.0 / m.log_std for m in sets]
+    n_data = int(sum(len(yi) for yi in y))
 
     def split(x):
         g = np.zeros(n2)
@@ -196,7 +264,8 @@ def _fit(tm, sets: Sequence[Measurements], corr: Sequence[np.ndarray], theta0: n
         lk, g = split(x)
         res, jac = [], []
         for m, yi, wi in zip(sets, y, w):
-            ln_d, jk, jg = predict(m, tm, lk, g if n_g else None, with_jacobian=with_jac)
+            ln_d, jk, jg = predict(m, tm, lk, g if n_g else None, with_jacobian=with_jac,
+                                   max_active_set_iterations=s.max_active_set_iterations)
             res.append((yi - ln_d) * wi)
             if with_jac:
                 jj = -jk * wi[:, None]
@@ -219,25 +288,56 @@ def _fit(tm, sets: Sequence[Measurements], corr: Sequence[np.ndarray], theta0: n
     def jac(x):
         return evaluate(x, True)[1]
 
-    x0 = np.concatenate([theta0, np.full(n_g, 5e-4)]) if x_init is None else x_init
-    lo = np.concatenate([np.full(n2, -np.inf), np.full(n_g, s.min_void_gap_m)])
-    hi = np.concatenate([np.full(n2, np.inf), np.full(n_g, s.max_void_gap_m)])
-    x0 = np.clip(x0, lo + 1e-12, hi - 1e-12)
+    k_lo, k_hi = np.log(s.min_stiffness_kn_per_mm * 1e6), np.log(s.max_stiffness_kn_per_mm * 1e6)
+    if x_init is None or x_init.size == n2:
+        x0 = np.concatenate([theta0 if x_init is None else x_init, np.full(n_g, 5e-4)])
+    else:
+        x0 = x_init
+    lo = np.concatenate([np.full(n2, k_lo), np.full(n_g, s.min_void_gap_m)])
+    hi = np.concatenate([np.full(n2, k_hi), np.full(n_g, s.max_void_gap_m)])
+    x0 = np.clip(x0, lo + 1e-6 * (hi - lo), hi - 1e-6 * (hi - lo))
     # soft_l1 beyond f_scale: a real jump of stiffness between neighbouring bearers (seed 004:
     # 3.6 next to 20 kN/mm at bearer 3) costs linearly, not quadratically, so the smoothing
     # does not pull a soft end up and make a void out of it; well-fitted data (|r| ~ 1) stay quadratic
-    sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac", max_nfev=s.max_nfev,
-                        loss=s.loss, f_scale=s.f_scale, ftol=s.tolerance, xtol=s.tolerance, gtol=s.tolerance)
-    J = sol.jac
     try:
-        cov = np.linalg.inv(J.T @ J)
-    except np.linalg.LinAlgError:
-        cov = np.linalg.pinv(J.T @ J)
+        sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac", max_nfev=s.max_nfev,
+                            loss=s.loss, f_scale=s.f_scale, ftol=s.tolerance, xtol=s.tolerance, gtol=s.tolerance)
+    except (VTIError, ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
+        raise FitFailure(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
+    if not np.all(np.isfinite(sol.x)) or not np.isfinite(sol.cost):
+        raise FitFailure("the solution is not finite")
     lk, g = split(sol.x)
+    r_data = sol.fun[:n_data]
+    std = np.concatenate([m.log_std for m in sets])
+    disc = float(np.sqrt(max(0.0, np.mean((r_data * std) ** 2) - np.mean(std ** 2)))) if s.model_discrepancy else 0.0
+    J = np.array(sol.jac, float)
+    scale = std / np.sqrt(std ** 2 + disc ** 2)
+    J[:n_data] *= scale[:, None]
+    try:
+        info_inv = np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        info_inv = np.linalg.pinv(J.T @ J)
+    # consider parameters: d(solution)/d(ln load of set j) and d/d(ln compliance of the model);
+    # a load factor f multiplies the predicted deflection, so d r / d ln f = -w on that set's rows
+    wd = np.concatenate(w) * scale
+    cov = info_inv.copy()
+    start = 0
+    common = np.zeros(J.shape[0])
+    for yi in y:
+        col = np.zeros(J.shape[0])
+        col[start:start + len(yi)] = -wd[start:start + len(yi)]
+        common += col
+        sens = -info_inv @ (J.T @ col)
+        cov += s.load_log_std ** 2 * np.outer(sens, sens)
+        start += len(yi)
+    sens = -info_inv @ (J.T @ common)
+    cov += s.compliance_log_std ** 2 * np.outer(sens, sens)
     sd = np.sqrt(np.clip(np.diag(cov), 0, None))
     g_sd = np.zeros(n2)
     g_sd[gap_ends] = sd[n2:]
-    return sol, lk, g, sd[:n2].reshape(-1, 2), g_sd.reshape(-1, 2)
+    return FitOutcome(log_k=lk, gap_m=g, log_k_std=sd[:n2].reshape(-1, 2), gap_std_m=g_sd.reshape(-1, 2),
+                      load_log=np.zeros(len(sets)), cost=float(sol.cost), data_chi2=float(np.sum(r_data ** 2)),
+                      n_data=n_data, discrepancy_log_std=disc, nfev=int(sol.nfev))
 
 
 def dynamic_log_ratio(turnout_ext: Turnout, tm, m: Measurements, log_k: np.ndarray, gap: np.ndarray,
@@ -280,10 +380,63 @@ def dynamic_log_ratio(turnout_ext: Turnout, tm, m: Measurements, log_k: np.ndarr
     return out
 
 
+@dataclass
+class VoidEvidence:
+    """Why a soft bearer end is called a void (hanging bearer) or only soft.
+
+    A void is free play: the end carries nothing until it has moved down by the gap, so
+    its deflection is not proportional to the load (d = g + F'/k) and the load it sheds
+    goes to its neighbours. Evidence for it: the gap model explains the measured groups
+    better than the same end merely soft (`delta_chi2`, the drop of the fit's chi-square
+    when the gap is freed), a gap clearly above zero, and, where the data hold axle loads
+    that differ, a load exponent of the end's deflection below its neighbours'.
+    """
+
+    end: int                              # flat index b * 2 + side
+    stiffness_ratio: float                # fitted stiffness / observed neighbours' median
+    delta_chi2: float | None = None       # None: the gap fit failed or was not run
+    gap_m: float = 0.0
+    gap_std_m: float = 0.0
+    load_exponent: float | None = None    # d ln(deflection) / d ln(axle load) at the end
+    neighbour_load_exponent: float | None = None
+    verdict: str = "soft"                 # "void" or "soft"
+    reason: str = ""
+
+    def to_json_dict(self, bearer_ids: Sequence[str]) -> dict:
+        b, side = divmod(self.end, 2)
+        rnd = (lambda v: None if v is None else round(float(v), 4))
+        return {"id": bearer_ids[b], "side": SIDES[side], "verdict": self.verdict, "reason": self.reason,
+                "stiffness_ratio_to_neighbours": rnd(self.stiffness_ratio), "delta_chi2": rnd(self.delta_chi2),
+                "gap_mm": rnd(self.gap_m * 1e3), "gap_std_mm": rnd(self.gap_std_m * 1e3),
+                "load_exponent": rnd(self.load_exponent), "neighbour_load_exponent": rnd(self.neighbour_load_exponent)}
+
+
+def _load_exponent(sets: Sequence[Measurements], corr: Sequence[np.ndarray], end: int, min_ratio: float) -> float | None:
+    """Slope of ln(measured deflection) on ln(axle load) over the groups of one end (None: loads too alike)."""
+    x, y = [], []
+    for m, c in zip(sets, corr):
+        sel = m.ends == end
+        x += list(np.log(m.axle_load_n[sel]))
+        y += list(m.log_value[sel] - c[sel])
+    if len(x) < 2 or np.exp(np.ptp(x)) < min_ratio:
+        return None
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _neighbours(observed: np.ndarray, end: int, count: int) -> list[int]:
+    b, side = divmod(end, 2)
+    return [2 * j + side for j in np.flatnonzero(observed[:, side]) if j != b and abs(j - b) <= count]
+
+
 def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[str, Vehicle], *,
               settings: CalibrationSettings | None = None,
               progress: Callable[[str], None] | None = None) -> CalibrationResult:
     """Calibrate trackbed stiffness (and void gaps) to passages.
+
+    A stage that cannot be completed degrades, it does not stop the calibration: a failed
+    dynamic correction keeps the quasi-static fit, a failed gap fit leaves the candidate
+    soft, a failed quasi-static fit reports the BOEF first estimate with its (wide) prior
+    uncertainty. Each such step is written to `degraded` with its reason.
 
     Raises:
         ValueError: no passage yields a usable measurement.
@@ -291,7 +444,7 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
     s = settings or CalibrationSettings()
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
-    ext, tm, channel_end = calibration_track(turnout, s.approach_m)
+    ext, tm, channel_end = calibration_track(turnout, s.approach_m, s.departure_m)
     sets = []
     for group in group_by_consist(passages):
         try:
@@ -301,47 +454,147 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
     if not sets:
         raise ValueError("no passage with a usable measurement")
     boef, observed = first_estimate(ext, tm, sets)
+    k_lo, k_hi = np.log(s.min_stiffness_kn_per_mm * 1e6), np.log(s.max_stiffness_kn_per_mm * 1e6)
+    boef = np.clip(boef, k_lo, k_hi)
     prior = boef.ravel()
     corr = [np.zeros(len(m.ends)) for m in sets]
     none = np.array([], int)
+    degraded: list[str] = []
+
+    def name(e: int) -> str:
+        return f"{tm.bearer_ids[e // 2]}-{SIDES[e % 2]}"
+
+    def warn(text: str) -> None:
+        degraded.append(text)
+        say(f"warning: {text}")
+
     say(f"{sum(len(m.ends) for m in sets)} measured groups from {len(passages)} passages; quasi-static fit")
-    first_err = _mean_abs_err(tm, sets, corr, prior, None)
-    sol, lk, g, sd, gsd = _fit(tm, sets, corr, prior, prior, none, s, observed=observed)
-    nfev = sol.nfev
-    cand = soft_end_flags(np.exp(lk.reshape(-1, 2)), observed, s.void_ratio, s.void_neighbours)
-    for it in range(s.dynamic_iterations if s.dynamic else 0):
+    try:
+        first_err = _mean_abs_err(tm, sets, corr, prior, None)
+    except (VTIError, ValueError) as exc:
+        first_err = float("nan")
+        warn(f"first estimate: model not evaluable ({exc})")
+    nfev = 0
+    fit: FitOutcome | None = None
+    try:
+        fit = _fit(tm, sets, corr, prior, prior, none, s, observed=observed)
+        nfev += fit.nfev
+    except FitFailure as exc:
+        warn(f"quasi-static fit did not complete ({exc}); the BOEF first estimate is reported")
+    if fit is None:
+        sd = np.full(boef.shape, s.prior_log_std)
+        fit = FitOutcome(prior.copy(), np.zeros(boef.shape), sd, np.zeros(boef.shape), np.zeros(len(sets)),
+                         float("nan"), float("nan"), 0, 0.0, 0)
+        quasi_static_ok = False
+    else:
+        quasi_static_ok = True
+    cand = soft_end_flags(np.exp(fit.log_k.reshape(-1, 2)), observed, s.void_ratio, s.void_neighbours)
+    for it in range(s.dynamic_iterations if (s.dynamic and quasi_static_ok) else 0):
         say(f"dynamic correction {it + 1}: VTI passages at the measured speeds")
-        corr = [dynamic_log_ratio(ext, tm, m, lk.reshape(-1, 2), g, vehicles, s) for m in sets]
-        sol, lk, g, sd, gsd = _fit(tm, sets, corr, lk, prior, none, s, x_init=lk, observed=observed, skip=cand)
-        nfev += sol.nfev
-        cand = soft_end_flags(np.exp(lk.reshape(-1, 2)), observed, s.void_ratio, s.void_neighbours)
-    if not s.dynamic and cand.any():
-        sol, lk, g, sd, gsd = _fit(tm, sets, corr, lk, prior, none, s, x_init=lk, observed=observed, skip=cand)
-        nfev += sol.nfev
-    gap_ends = np.flatnonzero(cand.ravel())
-    gap_fit = np.zeros_like(g)
-    gap_fit_sd = np.zeros_like(g)
-    if gap_ends.size and s.fit_void_gaps:
-        # free play and softness trade off (a hanging bearer's motion is set by the rail and
-        # its neighbours): the gap is estimated for the flagged ends and reported beside the
-        # equivalent stiffness, which stays the gap-free fit's (as seed 004's Table 3 does)
-        say(f"void candidates {[f'{tm.bearer_ids[e // 2]}-{SIDES[e % 2]}' for e in gap_ends]}: estimating gaps")
-        sol_g, lk_joint, gap_fit, sd_joint, gap_fit_sd = _fit(tm, sets, corr, lk, prior, gap_ends, s, observed=observed, skip=cand)
-        nfev += sol_g.nfev
-        if s.void_model == "joint":
-            lk, sd = lk_joint, sd_joint
-    err = _mean_abs_err(tm, sets, corr, lk, None)
-    resid = np.concatenate([m.log_value - c - predict(m, tm, lk, None, with_jacobian=False)[0]
-                            for m, c in zip(sets, corr)])
-    comp = composite_stiffness(tm, np.exp(lk.reshape(-1, 2)), g)
-    say(f"calibrated: mean |displacement error| {err:.2f} % (first estimate {first_err:.2f} %), "
-        f"{time.perf_counter() - t0:.1f} s")
+        new_corr = []
+        for m, c in zip(sets, corr):
+            try:
+                new_corr.append(dynamic_log_ratio(ext, tm, m, fit.log_k.reshape(-1, 2), fit.gap_m, vehicles, s))
+            except (VTIError, ValueError, FloatingPointError) as exc:
+                warn(f"dynamic correction of {m.passage_ids[0]} ({len(m.passage_ids)} passages) failed ({exc}); "
+                     "quasi-static there")
+                new_corr.append(c)
+        try:
+            fit_d = _fit(tm, sets, new_corr, fit.log_k, prior, none, s, x_init=fit.log_k, observed=observed, skip=cand)
+            nfev += fit_d.nfev
+            fit, corr = fit_d, new_corr
+        except FitFailure as exc:
+            warn(f"dynamically corrected fit did not complete ({exc}); the quasi-static fit is reported")
+            break
+        cand = soft_end_flags(np.exp(fit.log_k.reshape(-1, 2)), observed, s.void_ratio, s.void_neighbours)
+    if quasi_static_ok and not s.dynamic and cand.any():
+        try:
+            fit = _fit(tm, sets, corr, fit.log_k, prior, none, s, x_init=fit.log_k, observed=observed, skip=cand)
+            nfev += fit.nfev
+        except FitFailure as exc:
+            warn(f"fit without the soft ends in their neighbours' line did not complete ({exc})")
+    lk, sd = fit.log_k, fit.log_k_std
+    gap_fit = np.zeros_like(fit.gap_m)
+    gap_fit_sd = np.zeros_like(fit.gap_m)
+    evidence = []
+    k_now = np.exp(lk.reshape(-1, 2))
+    for e in np.flatnonzero(cand.ravel()):
+        nb = _neighbours(observed, int(e), s.void_neighbours)
+        ratio = float(k_now.ravel()[e] / np.median(k_now.ravel()[nb])) if nb else float("nan")
+        ev = VoidEvidence(int(e), ratio, load_exponent=_load_exponent(sets, corr, int(e), s.void_load_ratio))
+        nb_exp = [x for x in (_load_exponent(sets, corr, j, s.void_load_ratio) for j in nb) if x is not None]
+        ev.neighbour_load_exponent = float(np.median(nb_exp)) if nb_exp else None
+        evidence.append(ev)
+    if evidence and s.fit_void_gaps and quasi_static_ok:
+        # each candidate's gap is freed on its own, so the evidence for one end is not
+        # borrowed from another; its equivalent stiffness stays the gap-free fit's (the
+        # stiffness a uniform model needs there, as seed 004's Table 3 reports bearer 3)
+        say(f"soft ends {[name(ev.end) for ev in evidence]}: testing for free play (void)")
+        for ev in evidence[:s.max_void_tests]:
+            try:
+                # started at (almost) no gap: the gap-free optimum, so the nested fit can only do better
+                x_start = np.concatenate([lk, [2.0 * s.min_void_gap_m]])
+                fg = _fit(tm, sets, corr, lk, prior, np.array([ev.end]), s, x_init=x_start, observed=observed,
+                          skip=cand)
+                nfev += fg.nfev
+            except FitFailure as exc:
+                ev.reason = f"gap fit did not complete ({exc})"
+                warn(f"void test of {name(ev.end)}: {ev.reason}; reported as soft")
+                continue
+            ev.delta_chi2 = float(2.0 * (fit.cost - fg.cost))
+            b, side = divmod(ev.end, 2)
+            ev.gap_m, ev.gap_std_m = float(fg.gap_m[b, side]), float(fg.gap_std_m[b, side])
+            gap_fit[b, side], gap_fit_sd[b, side] = ev.gap_m, ev.gap_std_m
+            if s.void_model == "joint":
+                lk, sd = fg.log_k, fg.log_k_std
+    for ev in evidence:
+        if k_now.flat[ev.end] < s.hanging_below_kn_per_mm * 1e6:
+            ev.verdict = "void"
+            ev.reason = (f"carries almost nothing ({k_now.flat[ev.end] / 1e6:.1f} kN/mm equivalent, below the "
+                         f"{s.hanging_below_kn_per_mm:g} kN/mm of any ballast): hanging, its gap at least the "
+                         "deflection it sees" + (f"; {ev.reason}" if ev.reason else ""))
+            continue
+        if ev.delta_chi2 is not None:
+            sig_gap = ev.gap_m > max(s.void_gap_sigmas * ev.gap_std_m, s.min_evident_gap_m)
+            better = ev.delta_chi2 > s.void_evidence_chi2
+            load = ev.load_exponent is not None and ev.neighbour_load_exponent is not None and \
+                ev.load_exponent < ev.neighbour_load_exponent - s.void_load_exponent_drop
+            if (better and sig_gap) or (load and sig_gap):
+                ev.verdict = "void"
+                ev.reason = (f"free play {ev.gap_m * 1e3:.2f} +- {ev.gap_std_m * 1e3:.2f} mm explains the data "
+                             f"better (chi2 lower by {ev.delta_chi2:.1f})"
+                             + (f"; load exponent {ev.load_exponent:.2f} vs neighbours "
+                                f"{ev.neighbour_load_exponent:.2f}" if load else ""))
+            else:
+                ev.reason = (f"soft ({ev.stiffness_ratio:.2f} x neighbours) but no free-play signature: gap "
+                             f"{ev.gap_m * 1e3:.2f} +- {ev.gap_std_m * 1e3:.2f} mm, chi2 lower by "
+                             f"{ev.delta_chi2:.1f} (void needs > {s.void_evidence_chi2:g})")
+    voids = np.zeros(cand.shape, bool)
+    for ev in evidence:
+        if ev.verdict == "void":
+            voids.flat[ev.end] = True
+        else:
+            b, side = divmod(ev.end, 2)
+            gap_fit[b, side] = gap_fit_sd[b, side] = 0.0
+        say(f"{name(ev.end)}: {ev.verdict}: {ev.reason}")
+    loaded = [c + eta for c, eta in zip(corr, fit.load_log)]
+    try:
+        err = _mean_abs_err(tm, sets, loaded, lk, None)
+        resid = np.concatenate([m.log_value - c - predict(m, tm, lk, None, with_jacobian=False)[0]
+                                for m, c in zip(sets, loaded)])
+        comp = composite_stiffness(tm, np.exp(lk.reshape(-1, 2)), gap_fit)
+    except (VTIError, ValueError) as exc:
+        warn(f"model not evaluable at the result ({exc})")
+        err, resid, comp = float("nan"), None, np.full(lk.reshape(-1, 2).shape, np.nan)
+    say(f"calibrated: mean |displacement error| {err:.2f} % (first estimate {first_err:.2f} %), model discrepancy "
+        f"{100 * fit.discrepancy_log_std:.1f} %, {time.perf_counter() - t0:.1f} s")
     return CalibrationResult(bearer_ids=tm.bearer_ids, x_m=tm.bearer_x.copy(), log_k=lk.reshape(-1, 2), log_k_std=sd,
-                             gap_m=gap_fit, gap_std_m=gap_fit_sd, void_candidates=cand, observed=observed, boef_log_k=boef,
-                             composite_n_per_m=comp, mean_abs_error_pct=err, mean_abs_error_pct_first=first_err,
-                             measurements=sets, dynamic_log_ratio=corr, residual_log=resid,
-                             passages_used=sum(len(m.passage_ids) for m in sets),
-                             wall_time_s=time.perf_counter() - t0, nfev=nfev)
+                             gap_m=gap_fit, gap_std_m=gap_fit_sd, void_candidates=voids, observed=observed,
+                             boef_log_k=boef, composite_n_per_m=comp, mean_abs_error_pct=err,
+                             mean_abs_error_pct_first=first_err, measurements=sets, dynamic_log_ratio=corr,
+                             residual_log=resid, passages_used=sum(len(m.passage_ids) for m in sets),
+                             wall_time_s=time.perf_counter() - t0, nfev=nfev, soft_ends=cand, void_evidence=evidence,
+                             degraded=degraded, load_log=fit.load_log, discrepancy_log_std=fit.discrepancy_log_std)
 
 
 def _mean_abs_err(tm, sets, corr, log_k, gap) -> float:

@@ -31,6 +31,7 @@ from turnout_twin.stiffness.calibrate import (CalibrationResult, CalibrationSett
                                               calibration_track)
 from turnout_twin.stiffness.measurements import PassageData, build_measurements, predict
 from turnout_twin.stiffness.tracker import StiffnessTracker, TrackerSettings
+from turnout_twin.vti.errors import VTIError
 
 
 @dataclass
@@ -115,7 +116,8 @@ class StiffnessEstimate:
         cal, tr = self.calibration, self.tracker
         k_cal = np.exp(cal.log_k)
         k_cal_sd = np.sqrt((np.exp(cal.log_k_std ** 2) - 1.0) * np.exp(2 * cal.log_k + cal.log_k_std ** 2))
-        voids = tr.void_flags() | cal.void_candidates
+        voids = void_flags(cal, tr)
+        soft = soft_flags(cal, tr)
         changes = tr.change_flags()
         out = []
         for b_t, bid in enumerate(self.turnout.bearer_ids):
@@ -125,6 +127,7 @@ class StiffnessEstimate:
                             "stiffness_kn_per_mm": float(k_cal[b, s] / 1e6),
                             "std_kn_per_mm": float(k_cal_sd[b, s] / 1e6), "log_std": float(cal.log_k_std[b, s]),
                             "observed": bool(cal.observed[b, s]), "void_suspected": bool(voids[b, s]),
+                            "soft_spot": bool(soft[b, s]),
                             "void_gap_estimate_mm": float(cal.gap_m[b, s] * 1e3) if cal.void_candidates[b, s] else 0.0,
                             "void_gap_std_mm": float(cal.gap_std_m[b, s] * 1e3) if cal.void_candidates[b, s] else 0.0,
                             "first_estimate_kn_per_mm": float(np.exp(cal.boef_log_k[b, s]) / 1e6),
@@ -135,13 +138,31 @@ class StiffnessEstimate:
         return out
 
     def to_json_dict(self) -> dict:
+        cal = self.calibration
         return {"turnout": self.turnout.name, "passages_used": len(self.tracker.passages),
                 "bearers": self.rows(),
                 "mean_abs_displacement_error_pct": float(self.calibration.mean_abs_error_pct),
                 "first_estimate_displacement_error_pct": float(self.calibration.mean_abs_error_pct_first),
                 "passages": self.history, "rejected": self.bag.rejected, "bad_blocks": self.bag.bad_blocks,
                 "bag_damage": self.bag.bag_damage,
+                "void_evidence": [ev.to_json_dict(cal.bearer_ids) for ev in cal.void_evidence],
+                "degraded": list(cal.degraded) + [h["reason"] for h in self.history if h.get("solver_failed")],
+                "solver_warnings": len(cal.degraded) + sum(1 for h in self.history if h.get("solver_failed")),
+                "model_discrepancy_pct": round(100 * float(cal.discrepancy_log_std), 3),
+                "load_factors": [round(float(np.exp(v)), 4) for v in (cal.load_log if cal.load_log is not None else [])],
                 "calibration_wall_time_s": float(self.calibration.wall_time_s), "wall_time_s": float(self.wall_time_s)}
+
+
+def void_flags(cal: CalibrationResult, tracker: StiffnessTracker) -> np.ndarray:
+    """(n, 2) void suspected: the calibration found free play there (VoidEvidence), or a tracked
+    end has since fallen (change flag) to far below its neighbours: a bearer starting to hang."""
+    return cal.void_candidates | (tracker.void_flags() & tracker.change_flags())
+
+
+def soft_flags(cal: CalibrationResult, tracker: StiffnessTracker) -> np.ndarray:
+    """(n, 2) soft spot: far softer than the observed neighbours, void or not."""
+    soft = cal.soft_ends if cal.soft_ends is not None else np.zeros(cal.log_k.shape, bool)
+    return soft | tracker.void_flags()
 
 
 def tracker_from_calibration(cal: CalibrationResult, settings: CalibrationSettings,
@@ -168,7 +189,9 @@ def track_passages(tracker: StiffnessTracker, cal: CalibrationResult, passages: 
     """
     say = say or (lambda m: None)
     corr_of = {}
-    for m, c in zip(cal.measurements, cal.dynamic_log_ratio):
+    loads = cal.load_log if cal.load_log is not None else np.zeros(len(cal.measurements))
+    for m, c0, eta in zip(cal.measurements, cal.dynamic_log_ratio, loads):
+        c = c0 + eta  # the consist's load factor from the calibration
         corr_of[(m.vehicle_types, m.direction)] = {(cid, g.vehicle_type, g.axle_in_vehicle, g.role): ci
                                                    for cid, g, ci in zip(m.channel_ids, m.groups, c)}
     history = []
@@ -189,7 +212,16 @@ def track_passages(tracker: StiffnessTracker, cal: CalibrationResult, passages: 
             return ln_d, jk
 
         ends = sorted({divmod(int(e), 2) for e in m.ends})
-        used = tracker.update(p.passage_id, z, m.log_std, model, ends, iterations=iterations)
+        try:
+            used = tracker.update(p.passage_id, z, m.log_std, model, ends, iterations=iterations)
+        except (VTIError, ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
+            # the filter state is untouched by a failed update: the passage is skipped, named, counted
+            tracker.skip_passage()
+            reason = f"passage {p.passage_id}: filter update failed ({str(exc).splitlines()[0]}); skipped"
+            say(f"warning: {reason}")
+            history.append({"id": p.passage_id, "time_ns": p.time_ns, "used": False, "reason": reason,
+                            "solver_failed": True})
+            continue
         history.append({"id": p.passage_id, "time_ns": p.time_ns, "used": bool(used),
                         "speed_kmh": round(p.speed_m_per_s * 3.6, 2), "groups": len(m.ends),
                         "displacement_error_pct": round(tracker.last_error_pct, 3),
@@ -223,9 +255,14 @@ def estimate_stiffness(bag: str | Path, turnout: Turnout, vehicles: dict[str, Ve
                          f"{found.rejected[0] if found.rejected else 'no sensor data'})")
     passages = sorted(found.passages, key=lambda p: p.time_ns)
     cal = calibrate(turnout, passages[:calibrate_on] if calibrate_on else passages, vehicles, settings=s, progress=say)
-    _, tm, channel_end = calibration_track(turnout, s.approach_m)
+    _, tm, channel_end = calibration_track(turnout, s.approach_m, s.departure_m)
     tracker = tracker_from_calibration(cal, s, tracker_settings)
     # change flags compare against the state after the calibration passages (or the first half)
     reference_after = calibrate_on if calibrate_on else max(1, len(passages) // 2)
     history = track_passages(tracker, cal, passages, tm, channel_end, reference_after=reference_after, say=say)
+    failed = [h["reason"] for h in history if h.get("solver_failed")]
+    if cal.degraded or failed:
+        first = (cal.degraded + failed)[0]
+        say(f"warning: finished with {len(cal.degraded) + len(failed)} stage(s) degraded (first: {first}); "
+            "'degraded' in the JSON lists them")
     return StiffnessEstimate(turnout, cal, tracker, tm.bearer_ids, history, found, time.perf_counter() - t0)

@@ -248,16 +248,18 @@ def group_by_consist(passages: Sequence[PassageData]) -> list[list[PassageData]]
 
 
 def predict(m: Measurements, track, log_k: np.ndarray, gap: np.ndarray | None = None, *,
-            with_jacobian: bool = True):
+            with_jacobian: bool = True, max_active_set_iterations: int | None = None):
     """ln d predicted by the quasi-static model, and d ln d / d ln k, d ln d / d g.
 
     Returns (ln_d (m,), J_k (m, n*2) or None, J_g (m, n*2) or None).
     """
-    from turnout_twin.vti.static import observed_response
+    from turnout_twin.vti.static import MAX_ACTIVE_SET_ITERATIONS, observed_response
 
     k = np.exp(np.asarray(log_k, float)).reshape(track.tb_k.shape)
     r = observed_response(track, m.wheel_x_m, m.wheel_load_n, m.observe, m.wheel_side, trackbed_stiffness_n_per_m=k,
-                          void_gap_m=gap, with_sensitivity=with_jacobian)
+                          void_gap_m=gap, with_sensitivity=with_jacobian,
+                          max_iterations=MAX_ACTIVE_SET_ITERATIONS if max_active_set_iterations is None
+                          else max_active_set_iterations)
     z = r.displacement_m
     pk = m.peak_cases[np.arange(len(m.ends)), np.argmax(z[m.peak_cases], axis=1)]
     tr = m.trough_cases[np.arange(len(m.ends)), np.argmin(z[m.trough_cases], axis=1)]

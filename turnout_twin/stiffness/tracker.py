@@ -48,6 +48,10 @@ class TrackerSettings:
     void_ratio: float = 0.4               # void suspected below this fraction of the neighbours' median
     void_neighbours: int = 4              # bearers either side in that median
     measurement_floor: float = 0.01       # minimum ln-deflection std (model error, 1 %)
+    # a train's axle loads differ from the vehicle configs' by its passengers (up to ~15 %):
+    # one ln-load error common to all of a passage's measurements (rank-one term of R), so a
+    # heavy train is not read as a stiffer track (assumption: 0.07 ~ 15 % at 2 sigma)
+    load_log_std: float = 0.07
 
 
 @dataclass
@@ -147,6 +151,21 @@ class StiffnessTracker:
         z = np.asarray(log_deflection, float)
         if z.size == 0:
             return False
+        saved = self._ekf.x.copy(), self._ekf.P.copy()
+        try:
+            self._fuse(z, log_std, model, iterations)
+            pred, _ = model(self._ekf.x)
+        except Exception:
+            # a model that fails mid-update (a solver that did not converge) leaves the state as it was
+            self._ekf.x, self._ekf.P = saved
+            raise
+        for b, s in observed_ends:
+            self.observed[b, s] = True
+        self.last_error_pct = float(100 * np.mean(np.abs(np.exp(z - pred) - 1)))
+        self.passages.append(passage_id)
+        return True
+
+    def _fuse(self, z: np.ndarray, log_std: np.ndarray, model: MeasurementModel, iterations: int) -> None:
         self._ekf.predict()
         cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -158,7 +177,7 @@ class StiffnessTracker:
             return cache[key]
 
         r = np.maximum(np.asarray(log_std, float), self.settings.measurement_floor) ** 2
-        R = np.diag(r)
+        R = np.diag(r) + self.settings.load_log_std ** 2
         if iterations <= 1:
             self._ekf.update(z, HJacobian=lambda x: evaluate(x)[1], Hx=lambda x: evaluate(x)[0], R=R)
         else:
@@ -176,12 +195,6 @@ class StiffnessTracker:
             I_KH = np.eye(x0.size) - K @ H
             self._ekf.x = xi
             self._ekf.P = I_KH @ P0 @ I_KH.T + K @ R @ K.T
-        for b, s in observed_ends:
-            self.observed[b, s] = True
-        pred, _ = model(self._ekf.x)
-        self.last_error_pct = float(100 * np.mean(np.abs(np.exp(z - pred) - 1)))
-        self.passages.append(passage_id)
-        return True
 
     def skip_passage(self) -> None:
         """A passage that measured nothing usable still lets time pass (uncertainty grows)."""

@@ -20,7 +20,7 @@ from .banded import band_cholesky, band_solve_many, band_upper
 from .errors import SolverError
 from .track import SIDES, TrackModel, shape_functions
 
-MAX_ACTIVE_SET_ITERATIONS = 50
+MAX_ACTIVE_SET_ITERATIONS = 200
 
 
 @dataclass(frozen=True)
@@ -315,7 +315,8 @@ def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarra
                       wheel_side: np.ndarray | None = None, *,
                       trackbed_stiffness_n_per_m: np.ndarray | None = None,
                       void_gap_m: np.ndarray | None = None,
-                      with_sensitivity: bool = True) -> ObservedResponse:
+                      with_sensitivity: bool = True,
+                      max_iterations: int = MAX_ACTIVE_SET_ITERATIONS) -> ObservedResponse:
     """Static displacement of one bearer end per load case, and its gradient by adjoint.
 
     What the stiffness calibration needs: thousands of load cases (a train at the
@@ -366,11 +367,11 @@ def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarra
     extra_ref = np.where(ref, k * gap, pre)
     f[bd] += extra_ref[:, None]
     Z0 = np.ascontiguousarray(_solve(fac, f)[bd].T)            # (cases, 2n)
-    z, lam, closed_all, ok = _cases_kernel(G, Z0, obs, k, gap, pre, ref, MAX_ACTIVE_SET_ITERATIONS,
+    z, lam, closed_all, ok = _cases_kernel(G, Z0, obs, k, gap, pre, ref, int(max_iterations),
                                            bool(with_sensitivity))
     if not ok:
         raise SolverError(f"{tm.name}: bilinear trackbed active set did not settle "
-                          f"in {MAX_ACTIVE_SET_ITERATIONS} iterations")
+                          f"in {int(max_iterations)} iterations")
     shape = (nc, nb, 2)
     if not with_sensitivity:
         return ObservedResponse(z, None, None, closed_all.reshape(shape))
@@ -399,21 +400,22 @@ def _cases_kernel(G, Z0, obs, k, gap, pre, ref, max_iter, with_lam):
         closed = ref.copy()
         zc = Z0[c].copy()
         settled = False
-        for _ in range(max_iter):
+        for it in range(max_iter):
             new = np.empty(n2, np.bool_)
+            worst, worst_j = -1.0, -1
             for j in range(n2):
-                if ref[j]:
-                    new[j] = k[j] * (zc[j] - gap[j]) + pre[j] > 0.0
-                else:
-                    new[j] = k[j] * (zc[j] - gap[j]) > 0.0
-            same = True
-            for j in range(n2):
-                if new[j] != closed[j]:
-                    same = False
-                    break
-            if same:
+                force = k[j] * (zc[j] - gap[j]) + (pre[j] if ref[j] else 0.0)
+                new[j] = force > 0.0
+                if new[j] != closed[j] and abs(force) > worst:
+                    worst, worst_j = abs(force), j
+            if worst_j < 0:
                 settled = True
                 break
+            if it >= max_iter // 4:
+                # a full update can cycle between two states when an end sits at its gap
+                # (free play closing exactly under the load): change only the most violated end
+                new = closed.copy()
+                new[worst_j] = not closed[worst_j]
             closed = new
             zc = _woodbury_nb(G, Z0[c], closed, ref, k, gap, pre, False)
         if not settled:

@@ -1,0 +1,186 @@
+"""Trackbed stiffness on campaigns the twin did not make (issue 19).
+
+The campaigns come from tests/independent/: its own finite elements (Euler-Bernoulli or
+Timoshenko rail, flexible sleepers on a bed of springs, the track going on beyond the
+instrumented length, exact voids, quasi-static or Newmark-dynamic), its own geophone
+model and rosbags' own writer; it imports nothing of turnout_twin. The twin is run as a
+user runs it, `turnout-twin estimate-stiffness BAG --turnout plain_60e1 --json`.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from independent.campaign import MANCHESTER, Case, Train, write_case
+from independent.evaluate import bag_of
+from independent.fe import Rail, Sleeper, Track, TrackFE, bed_for_seat_stiffness, seat_stiffness
+from independent.response import dynamic, quasi_static
+from independent.suite import SUITE, score
+
+CLI = [str(Path(sys.executable).parent / "turnout-twin")]
+EI_60E1 = 210e9 * 3038e-8
+
+
+# --- the generator against hand calculations ------------------------------------------------------
+
+def _uniform(n: int, k: float, **kw) -> TrackFE:
+    return TrackFE(Track(n=n, spacing_m=0.6, x0_m=0.0, ballast_k_n_per_m=np.full((n, 2), k), **kw))
+
+
+def test_generator_static_limit_is_the_winkler_beam():
+    """Rigid sleepers, uniform support: rail under one axle within 1 % of w0 = P beta / (2 k)."""
+    fe = _uniform(121, 60e6, sleeper=Sleeper(bending_stiffness_n_m2=1e12))
+    x = 60 * 0.6 + 0.3                                             # mid-bay, far from both ends
+    x_node = np.argmin(np.abs(fe.rail_x - x))
+    f = np.zeros(fe.n_dof)
+    for rail in (0, 1):
+        dofs, w = fe.load_vectors(rail, np.array([x]))
+        f[dofs[0]] += 50e3 * w[0]
+    u = fe.lu.solve(f)
+    k_seat = 1.0 / (1.0 / 120e6 + 1.0 / 60e6)                      # pad in series with the bed
+    k = k_seat / 0.6
+    beta = (k / (4 * EI_60E1)) ** 0.25
+    w0 = 50e3 * beta / (2 * k)
+    got = u[fe.rail_dof(0, x_node)]
+    print(f"rail under the wheel {got * 1e3:.4f} mm, Winkler {w0 * 1e3:.4f} mm")
+    assert got == pytest.approx(w0, rel=0.01)
+
+
+def test_generator_timoshenko_rail_is_softer_by_its_shear_flexibility():
+    """Shear adds P L / (4 kappa G A)-order deflection: a few per cent on 60E1 over sleepers."""
+    x = 60 * 0.6
+    eb = quasi_static(_uniform(121, 60e6), [(60, 0)], np.array([[x]]), np.array([100e3]))[0, 0]
+    ti = quasi_static(_uniform(121, 60e6, rail=Rail(timoshenko=True)), [(60, 0)], np.array([[x]]),
+                      np.array([100e3]))[0, 0]
+    print(f"sleeper under the axle: Euler-Bernoulli {eb * 1e3:.4f} mm, Timoshenko {ti * 1e3:.4f} mm")
+    assert 1.02 < ti / eb < 1.10
+
+
+def test_generator_seat_stiffness_is_what_the_truth_names():
+    """The truth per bearer end is the rail-seat support of sleeper + bed: inverted exactly."""
+    target = np.array([[15e6, 45e6], [45e6, 45e6], [90e6, 60e6]])
+    bed = bed_for_seat_stiffness(target)
+    assert seat_stiffness(bed) == pytest.approx(target, rel=1e-5)
+    assert np.all(bed[1] > target[1])        # a bending sleeper is softer at the seat than its bed
+
+
+def test_generator_void_carries_nothing_until_the_gap_closes():
+    """A hanging sleeper end moves freely with the rail: less stiff, then as its neighbours."""
+    n = 61
+    gap = np.zeros((n, 2))
+    gap[30, 0] = 1.0e-3
+    fe_void = TrackFE(Track(n=n, spacing_m=0.6, x0_m=0.0, ballast_k_n_per_m=np.full((n, 2), 60e6), void_gap_m=gap))
+    fe = _uniform(n, 60e6)
+    x = np.array([[30 * 0.6]])
+    loads = np.array([20e3, 100e3, 400e3])
+    w_void = np.array([quasi_static(fe_void, [(30, 0)], x, np.array([p]))[0, 0] for p in loads])
+    w = np.array([quasi_static(fe, [(30, 0)], x, np.array([p]))[0, 0] for p in loads])
+    print(f"void end {w_void * 1e3} mm, supported {w * 1e3} mm")
+    assert np.all(w_void > w)
+    # linear without the void; with it, the first load hangs (moves with the rail) and the
+    # increment beyond the closing load is carried like its neighbours'
+    assert w[2] / w[1] == pytest.approx(4.0, rel=1e-9)
+    assert (w_void[2] - w_void[1]) / (w[2] - w[1]) < 1.2
+    assert w_void[1] / w[1] > 1.5
+
+
+def test_generator_dynamic_model_tends_to_the_quasi_static_one_at_walking_pace():
+    fe = _uniform(41, 60e6, rail=Rail(timoshenko=True))
+    v, dt = 1.0, 2e-3
+    t = np.arange(int(24.0 / v / dt)) * dt
+    axle_x = (t * v)[:, None]
+    qs = quasi_static(fe, [(20, 0)], axle_x, np.array([100e3]))[:, 0]
+    dyn, _ = dynamic(fe, [(20, 0)], axle_x, np.array([100e3]), dt)
+    print(f"peak: quasi-static {qs.max() * 1e3:.4f} mm, dynamic at 1 m/s {dyn[:, 0].max() * 1e3:.4f} mm")
+    assert dyn[:, 0].max() == pytest.approx(qs.max(), rel=0.01)
+
+
+# --- the twin on the hidden-truth suite ---------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def suite_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("independent")
+
+
+def _estimate(bag: Path, out: Path) -> tuple[dict, str]:
+    p = subprocess.run([*CLI, "estimate-stiffness", str(bag), "--turnout", "plain_60e1", "--json"],
+                       capture_output=True, text=True, timeout=1200)
+    assert "Traceback" not in p.stderr, p.stderr[-3000:]
+    assert p.returncode == 0, p.stderr[-2000:]
+    out.write_text(p.stdout)
+    return json.loads(p.stdout), p.stderr
+
+
+QUASI_STATIC = [n for n in SUITE if n not in ("dynamic_timoshenko", "soft_bearer_euler_bernoulli")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", QUASI_STATIC)
+def test_suite_case(name, suite_dir):
+    bag = bag_of(name, suite_dir)
+    doc, err = _estimate(bag, suite_dir / f"{name}.json")
+    res = score(doc, json.loads((bag / "truth.json").read_text()))
+    print(json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in res.items()}))
+    assert res["median_abs_error_pct"] <= 5.0
+    assert abs(res["bias_pct"]) <= 3.0
+    assert res["coverage_2sigma_pct"] >= 90.0
+    if res["soft_true"]:
+        assert res["soft_found"], (res["softest_found"], res["soft_true"])
+        assert abs(res["soft_error_pct"]) <= 20.0
+    # the void is flagged, and nothing else: a soft bearer is soft, not hanging
+    assert sorted(res["voids_flagged"]) == sorted(res["voids_true"])
+    if name == "fully_instrumented":
+        ends = {(r["id"], r["side"]): r for r in doc["bearers"]}
+        truth = {(b["id"], b["side"]): b for b in json.loads((bag / "truth.json").read_text())["bearers"]}
+        for key in [("B001", "cess"), ("B001", "6ft"), ("B100", "cess"), ("B100", "6ft")]:
+            ratio = ends[key]["stiffness_kn_per_mm"] / truth[key]["trackbed_stiffness_kn_per_mm"]
+            print(f"{key}: {ratio:.3f} x truth")
+            assert abs(ratio - 1) <= 0.10
+
+
+@pytest.mark.slow
+def test_euler_bernoulli_site_is_inside_the_model_form_band(suite_dir):
+    """A site whose rail has no shear flexibility (the twin's has): the twin reads it stiffer, by
+    about the shear's share of deflection, and its band (with the compliance consider
+    parameter) still holds the truth."""
+    bag = bag_of("soft_bearer_euler_bernoulli", suite_dir)
+    doc, _ = _estimate(bag, suite_dir / "eb.json")
+    res = score(doc, json.loads((bag / "truth.json").read_text()))
+    print(json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in res.items()}))
+    assert 0.0 < res["bias_pct"] < 15.0
+    assert res["coverage_2sigma_pct"] >= 90.0
+    assert res["soft_found"] and res["voids_flagged"] == []
+
+
+# --- never a traceback ------------------------------------------------------------------------------
+
+def test_a_forced_non_convergence_degrades_and_the_run_completes(tmp_path):
+    """The bilinear solver allowed no active-set iteration cannot settle: the fit falls back
+    to the first estimate, says so, counts it, and the estimate is still complete."""
+    from turnout_twin.config import bundled_names, load_turnout, load_vehicle
+    from turnout_twin.stiffness.calibrate import CalibrationSettings
+    from turnout_twin.stiffness.estimate import estimate_stiffness
+
+    k = np.full((100, 2), 45.0)
+    case = Case("forced", k, [Train((MANCHESTER,) * 3, 60.0)], [(b, s) for b in range(44, 56) for s in (0, 1)])
+    write_case(case, tmp_path / "bag")
+    vehicles = {n: load_vehicle(n) for n in bundled_names("vehicles")}
+    said = []
+    est = estimate_stiffness(tmp_path / "bag", load_turnout("plain_60e1"), vehicles,
+                             settings=CalibrationSettings(max_active_set_iterations=0, dynamic=False),
+                             progress=said.append)
+    doc = est.to_json_dict()
+    assert doc["solver_warnings"] >= 1
+    assert any("did not settle" in d and "first estimate" in d for d in doc["degraded"])
+    assert any(m.startswith("warning:") for m in said)
+    rows = [r for r in doc["bearers"] if r["observed"]]
+    assert len(rows) == 24
+    for r in rows:   # the BOEF first estimate, with the prior's uncertainty, is what is reported
+        assert r["stiffness_kn_per_mm"] == pytest.approx(r["first_estimate_kn_per_mm"], rel=1e-9)
+        assert r["log_std"] >= 1.0
+    json.dumps(doc, allow_nan=False)
