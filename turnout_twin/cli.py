@@ -228,6 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="graph parameter file: a path or a bundled name (config/graph/NAME.yaml)")
     p.add_argument("--namespace", default="/turnout", help="ROS namespace of the graph (default /turnout)")
     p.add_argument("--rrd", metavar="FILE", help="also record the twin's state to this .rrd file")
+    p.add_argument("--record", metavar="DIR", help="also record the raw topics to rotating MCAP bags in DIR; a "
+                   "restarted ingest reads what it missed from there")
     p.add_argument("--view", action="store_true", help="stream to a rerun viewer (gRPC on 127.0.0.1)")
 
     p = add("simulate-passage", "one vehicle-track interaction (VTI) passage of a bogie over the turnout",

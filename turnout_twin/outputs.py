@@ -27,11 +27,11 @@ OWN_FILES: dict[str, tuple[str, ...]] = {
     "replay": ("twin.rrd", "twin-*.rrd", "forecast.json", "stiffness.json", "crossing.json", "replay.json",
                "report.html", ".*.json.*.tmp", ".*.tmp"),
     "bag": (),  # a bag folder is replaced as a whole (BagWriter) once recognised
-    "recording": ("*.mcap", "metadata.yaml", ".*.tmp"),
+    "recording": (),  # a recording is kept: a restarted recorder adds bags beside the earlier ones
 }
 #: sub-folders the twin writes in an output folder, with the files it writes in them
 OWN_SUBDIRS: dict[str, dict[str, tuple[str, ...]]] = {
-    "replay": {"logs": ("*.log",), "state": ("*.json", "*.json.bad-*", ".*.tmp"), "recording": ("*.mcap", "metadata.yaml", MARKER)},
+    "replay": {"logs": ("*.log",), "state": ("*.json", "*.json.bad-*", ".*.tmp")},
 }
 
 

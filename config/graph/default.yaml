@@ -16,6 +16,8 @@
     accelerometer_max_abs_m_per_s2: 2000.0  # a block beyond this |acceleration| is refused, m/s^2
     max_nonfinite_fraction: 0.5       # a block with more NaN/inf than this fraction is refused, -
     replay_first_block_ns: [0, 0]     # set by `replay`: stamps of the bag's first geophone/accelerometer block, ns
+    recording_dir: ""                 # live: the recorder's folder, read by a (re)started ingest (`run --record DIR`)
+    catch_up_s: 600.0                 # live: how far before its first block a (re)started ingest reads the recording, s
 
 /**/profile:
   ros__parameters:
@@ -49,3 +51,9 @@
     serve: false                      # stream to a rerun viewer over gRPC bound to 127.0.0.1
     serve_port: 9876                  # TCP port of that server (loopback only)
     recording_id: ""                  # rerun recording id; empty: derived from turnout + rrd_path (a restart continues it)
+
+/**/recorder:
+  ros__parameters:
+    recording_dir: ""                 # folder of the rotating raw MCAP recording; empty: none (`run --record DIR`)
+    rotate_s: 3600.0                  # a new bag after this much node time, s
+    sensor_qos: live                  # as the ingest's

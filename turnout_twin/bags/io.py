@@ -202,6 +202,15 @@ class BagWriter:
         self._writer.write(conn, int(stamp_ns), raw)
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
+    def flush(self) -> None:
+        """Close the open MCAP chunk and push the file to the disk (a recording read while it is
+        written, e.g. by a restarted ingest, then has everything written so far)."""
+        storage = getattr(self._writer, "storage", None)
+        if isinstance(storage, _CheckedMcapWriter):
+            if storage.chunk.bio.tell():
+                storage.close_chunk()
+            storage.bio.flush()
+
     def close(self) -> None:
         self._writer.close()
 

@@ -36,7 +36,8 @@ from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.interfaces import CROSSING_GEOMETRY, DIAGNOSTICS, FORECAST, PASSAGES, STIFFNESS
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
 from turnout_twin.nodes.convert import crossing_json, forecast_json, stiffness_json
-from turnout_twin.nodes.graph import GraphError, GraphProcesses, GraphSpec, run_composed, run_processes
+from turnout_twin.nodes.graph import (DEFAULT_NODES, RECORDING_NODES, GraphError, GraphProcesses, GraphSpec,
+                                     run_composed, run_processes)
 from turnout_twin.nodes.replay_node import ReplayError, ReplayNode, first_block_stamps, replay
 from turnout_twin.outputs import OutputError, claim_dir
 from turnout_twin.persist import atomic_write_json
@@ -312,6 +313,13 @@ def cli_run(args: argparse.Namespace) -> Any:
         ov["rrd_path"] = str(new_file(Path(args.rrd).absolute(), what="recording"))
     if args.view:
         ov["serve"] = True
-    spec = GraphSpec(params=args.params, namespace=args.namespace, overrides=ov)
+    nodes = DEFAULT_NODES
+    if args.record:
+        from turnout_twin.outputs import claim_dir
+        # checked here (one line), then the recorder writes there and a restarted ingest reads it
+        claim_dir(args.record, "recording", what="recording folder")
+        ov["recording_dir"] = str(Path(args.record).absolute())
+        nodes = RECORDING_NODES
+    spec = GraphSpec(nodes=nodes, params=args.params, namespace=args.namespace, overrides=ov)
     code = run_composed(spec) if args.composed else run_processes(spec)
     raise SystemExit(code)

@@ -29,8 +29,11 @@ NODE_MODULES = {
     "stiffness": ("turnout_twin.nodes.stiffness_node", "StiffnessNode"),
     "forecast": ("turnout_twin.nodes.forecast_node", "ForecastNode"),
     "rerun": ("turnout_twin.nodes.rerun_node", "RerunNode"),
+    "recorder": ("turnout_twin.nodes.recorder_node", "RecorderNode"),
 }
 DEFAULT_NODES = ("ingest", "profile", "stiffness", "forecast", "rerun")
+#: `run --record DIR`: the default graph and the raw recorder (the ingest reads it after a restart)
+RECORDING_NODES = DEFAULT_NODES + ("recorder",)
 DEFAULT_PARAMS = "default"
 
 

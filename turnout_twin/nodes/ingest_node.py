@@ -7,6 +7,7 @@ are counted on /diagnostics and logged; the stream goes on.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from std_srvs.srv import Trigger
@@ -54,6 +55,13 @@ class IngestNode(TwinNode):
                            "resend from the bag start, not from the blocks in flight when it came up")
         if len(first) != 2:
             raise ValueError(f"parameter replay_first_block_ns: expected [geophone, accelerometer], got {first}")
+        recording = self.param("recording_dir", "", "live: the recorder node's folder; on its first block of a "
+                               "topic this node reads the stretch before it from there (what it missed while "
+                               "down, and the train open at a crash); empty: none")
+        self.catch_up_ns = int(self.param("catch_up_s", 600.0, "live: how far back before its first block a "
+                                          "(re)started node reads the recording, s", min_value=0.0,
+                                          max_value=86400.0) * 1e9)
+        self.recording_dir = Path(recording) if recording else None
         self.turnout = load_turnout(turnout)
         self.catalogue = {name: load_vehicle(name) for name in vehicles}
         self.channels = {c.id: c for c in self.turnout.channels}
@@ -68,6 +76,8 @@ class IngestNode(TwinNode):
         self.first_block_ns = {kind: int(f) for kind, f in zip(("geophone", "accelerometer"), first)
                                if resync and int(f) > 0}
         self.started = {kind: kind not in self.first_block_ns for kind in self.streams}
+        # live with a recording: the first block of each topic is preceded by the recorded stretch
+        self.caught_up = {kind: self.recording_dir is None or kind in self.first_block_ns for kind in self.streams}
         self.pub = self.create_publisher(PassageMsg, PASSAGES, QOS_PASSAGES)
         qos = sensor_qos(qos_mode)
         self.topic_of = {"geophone": GEOPHONE_RAW, "accelerometer": ACCELEROMETER_RAW}
@@ -94,12 +104,54 @@ class IngestNode(TwinNode):
             self.flow_done(topic, stamp_ns(msg.header.stamp))
             return
         try:
+            if not self.caught_up[topic_kind]:
+                self.caught_up[topic_kind] = True
+                self._catch_up(topic_kind, stamp_ns(msg.header.stamp))
             self._on_block(msg, topic_kind)
         finally:
             self.flow_done(topic, stamp_ns(msg.header.stamp))
 
+    def _catch_up(self, kind: str, first_ns: int) -> None:
+        """Feed the stream the recorded blocks of `kind` from catch_up_s before `first_ns` up to it.
+
+        Passages found again that were published before a crash carry the same ids (deterministic
+        from the data) and are skipped downstream; the train that was open is analysed whole.
+        """
+        from turnout_twin.bags import BagError, read_bag
+        from turnout_twin.nodes.recorder_node import recording_bags
+
+        topic = self.topic_of[kind]
+        lo = first_ns - self.catch_up_ns
+        # the recording's time is its receive time, a little after the header stamp: a margin
+        lo_log = lo - int(60e9)
+        blocks = {}
+        for bag in recording_bags(self.recording_dir):
+            try:
+                for m in read_bag(bag, names={topic}, on_error=lambda e: self.report_bad_input("recording", e)):
+                    if m.stamp_ns < lo_log:
+                        continue
+                    try:
+                        b = m.decode()
+                    except BagError as exc:
+                        self.report_bad_input("recording", exc)
+                        continue
+                    st = stamp_ns(b.header.stamp)
+                    if lo <= st < first_ns:
+                        blocks[st] = b
+            except BagError as exc:  # a bag that cannot be opened at all (being created, damaged)
+                self.report_bad_input("recording", exc)
+        for st in sorted(blocks):
+            self.count("blocks_from_recording")
+            self._feed(blocks[st], kind)
+        if blocks:
+            self.get_logger().info(f"read {len(blocks)} {topic} block(s) from the recording before the first "
+                                   f"one received ({(first_ns - min(blocks)) / 1e9:.1f} s)")
+
     def _on_block(self, msg: SensorBlock, topic_kind: str) -> None:
         self.count("blocks_received")
+        self._feed(msg, topic_kind)
+
+    def _feed(self, msg, topic_kind: str) -> None:
         try:
             data = sensor_block_array(msg)
             if msg.sensor_kind != topic_kind:

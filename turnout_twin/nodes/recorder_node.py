@@ -1,0 +1,102 @@
+"""recorder node: the raw topics -> rotating MCAP bags (turnout_twin.bags), so nothing is lost live.
+
+Beside the live graph, it writes every geophone/accelerometer block and every profile scan as
+it arrives (the raw CDR bytes, unchanged) to `recording_dir/raw-<first stamp ns>/`, a rosbag2
+bag that any rosbag2 tool reads; a new bag is started every `rotate_s` of node time. Each
+message is flushed to the file as it is written, so the open bag can be read while it grows:
+an ingest node that was down reads the stretch it missed from here when it restarts
+(ingest_node `recording_dir`), and the train open at its crash is analysed whole.
+
+The folder is the twin's own (turnout_twin.outputs marker, kind "recording"); a folder that is
+not is refused with one line.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticStatus
+
+from turnout_twin.bags import BagWriter
+from turnout_twin.interfaces import ACCELEROMETER_RAW, GEOPHONE_RAW, PROFILE_SCAN, TOPIC_TYPES
+from turnout_twin.nodes.common import QOS_SCANS, TwinNode, run_node, sensor_qos
+from turnout_twin.nodes.replay_node import _msg_type
+from turnout_twin.outputs import claim_dir
+
+RECORDED = (GEOPHONE_RAW, ACCELEROMETER_RAW, PROFILE_SCAN)
+#: the marker kind of a recording folder (turnout_twin.outputs)
+RECORDING_KIND = "recording"
+BAG_PREFIX = "raw-"
+
+
+def recording_bags(folder: str | Path) -> list[Path]:
+    """The bags of a recording folder, oldest first (their names carry the first stamp)."""
+    p = Path(folder)
+    if not p.is_dir():
+        return []
+    bags = [b for b in p.iterdir() if b.is_dir() and b.name.startswith(BAG_PREFIX) and b.name[len(BAG_PREFIX):].isdigit()]
+    return sorted(bags, key=lambda b: int(b.name[len(BAG_PREFIX):]))
+
+
+class RecorderNode(TwinNode):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("recorder", **kwargs)
+        folder = self.param("recording_dir", "", "folder of the rotating raw recording (empty: record nothing)")
+        self.rotate_ns = int(self.param("rotate_s", 3600.0, "start a new bag after this much node time, s",
+                                        min_value=1.0, max_value=7 * 86400.0) * 1e9)
+        qos = sensor_qos(self.param("sensor_qos", "live", "raw topic QoS: live (best effort) or replay (reliable)",
+                                    choices=("live", "replay")))
+        self.folder = Path(folder) if folder else None
+        if self.folder is not None:
+            claim_dir(self.folder, RECORDING_KIND, what="recording folder")
+        self.writer: BagWriter | None = None
+        self.bag_start_ns = 0
+        for topic in RECORDED:
+            self.flow_input(topic)
+            self.create_subscription(_msg_type(TOPIC_TYPES[topic]), topic,
+                                     lambda raw, t=topic: self.on_raw(t, raw),
+                                     QOS_SCANS if topic == PROFILE_SCAN else qos, raw=True)
+        self.set_status(DiagnosticStatus.OK, f"recording to {self.folder}" if self.folder else "not recording")
+
+    def on_raw(self, topic: str, raw: bytes) -> None:
+        self.flow_received(topic)
+        now = self.get_clock().now().nanoseconds
+        try:
+            if self.folder is not None:
+                self._write(topic, raw, now)
+                self.count(f"recorded_{topic.replace('/', '_')}")
+        finally:
+            self.flow_done(topic, now)
+
+    def _write(self, topic: str, raw: bytes, now_ns: int) -> None:
+        if self.writer is not None and now_ns - self.bag_start_ns >= self.rotate_ns:
+            self.writer.close()  # a complete bag: metadata.yaml written
+            self.writer = None
+            self.count("bags_closed")
+        if self.writer is None:
+            self.bag_start_ns = now_ns
+            path = self.folder / f"{BAG_PREFIX}{max(0, now_ns)}"
+            n = 0
+            while path.exists():  # two bags in one ns (a clock at 0 before /clock): the next free name
+                n += 1
+                path = self.folder / f"{BAG_PREFIX}{max(0, now_ns) + n}"
+            self.writer = BagWriter(path, compress=False)
+            self.get_logger().info(f"recording to {path}")
+        self.writer.write_raw(topic, TOPIC_TYPES[topic], bytes(raw), now_ns)
+        self.writer.flush()
+
+    def destroy_node(self) -> None:
+        try:
+            if self.writer is not None:
+                self.writer.close()
+                self.writer = None
+        finally:
+            super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
