@@ -446,3 +446,20 @@ def test_history_tables_are_checked(tmp_path, rows, needle):
     with pytest.raises(ConfigError, match=needle) as exc:
         load_history(_history(tmp_path / "h", **{"settlement.csv": rows}))
     assert SECRET not in str(exc.value)
+
+
+def test_an_output_folder_of_an_earlier_version_without_marker_is_recognised_by_its_names(tmp_path):
+    out = tmp_path / "out"
+    (out / "logs").mkdir(parents=True)
+    for name in ("twin.rrd", "forecast.json", "report.html", "stiffness.png", "logs/ingest.log"):
+        (out / name).write_text("old")
+    assert sorted(claim_dir(out, "replay")) == ["forecast.json", "logs/ingest.log", "report.html", "stiffness.png",
+                                                "twin.rrd"]
+    assert marker_kind(out) == "replay"
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "forecast.json").write_text("x")
+    (other / "notes.md").write_text("mine")
+    with pytest.raises(OutputError):
+        claim_dir(other, "replay")
+    assert sorted(p.name for p in other.iterdir()) == ["forecast.json", "notes.md"]

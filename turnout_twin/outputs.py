@@ -25,7 +25,7 @@ _MARKER_MAX_BYTES = 4096
 #: only these are removed as stale results of an earlier run
 OWN_FILES: dict[str, tuple[str, ...]] = {
     "replay": ("twin.rrd", "twin-*.rrd", "forecast.json", "stiffness.json", "crossing.json", "replay.json",
-               "report.html", ".*.json.*.tmp", ".*.tmp"),
+               "report.html", "stiffness.png", "settlement.png", "crossing.png", ".*.json.*.tmp", ".*.tmp"),
     "bag": (),  # a bag folder is replaced as a whole (BagWriter) once recognised
     "recording": (),  # a recording is kept: a restarted recorder adds bags beside the earlier ones
 }
@@ -93,6 +93,23 @@ def _remove_own(folder: Path, kind: str) -> list[str]:
     return removed
 
 
+def only_own_files(folder: Path, kind: str) -> bool:
+    """True if everything in `folder` is a file the twin writes there as `kind` (OWN_FILES, OWN_SUBDIRS)."""
+    globs, subdirs = OWN_FILES.get(kind, ()), OWN_SUBDIRS.get(kind, {})
+    if not globs:
+        return False
+    for entry in folder.iterdir():
+        if entry.is_symlink():
+            return False
+        if entry.is_file() and _matches(entry.name, globs):
+            continue
+        if entry.is_dir() and entry.name in subdirs:
+            if all(f.is_file() and not f.is_symlink() and _matches(f.name, subdirs[entry.name]) for f in entry.iterdir()):
+                continue
+        return False
+    return True
+
+
 def claim_dir(path: str | Path, kind: str, *, what: str = "output folder") -> list[str]:
     """Make `path` an output folder of `kind` owned by the twin; returns the stale files removed.
 
@@ -121,6 +138,10 @@ def claim_dir(path: str | Path, kind: str, *, what: str = "output folder") -> li
             empty = not any(p.iterdir())
         except OSError as exc:
             raise OutputError(f"{p}: cannot read the {what}: {exc.strerror or exc}") from None
+        if not empty and only_own_files(p, kind):
+            # written by a version of the twin before the marker: nothing in it but the twin's own names
+            write_marker(p, kind)
+            return _remove_own(p, kind)
         if not empty:
             raise OutputError(f"{p}: exists, is not empty and is not an output of turnout-twin (no {MARKER} "
                               f"marker); nothing written: choose a new or empty {what}")
