@@ -198,8 +198,8 @@ class GraphProcesses:
             if p.poll() is not None:
                 cause = self.cause_of(name)
                 what = EXIT_MEANING.get(p.returncode)
-                raise GraphError(f"node {name} exited with code {p.returncode}{f' ({what})' if what else ''}"
-                                 f"{': ' + cause if cause else ''} (log: {self.log_of(name)})")
+                raise GraphError(f"node {name} exited with code {p.returncode} (log: {self.log_of(name)})"
+                                 f"{': ' + what if what else ''}{': ' + cause if cause else ''}")
 
     def cause_of(self, name: str) -> str:
         """Why a node stopped: its last `error:` line (the last 8 kB of its log), else a full disk."""
