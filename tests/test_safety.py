@@ -463,3 +463,11 @@ def test_an_output_folder_of_an_earlier_version_without_marker_is_recognised_by_
     with pytest.raises(OutputError):
         claim_dir(other, "replay")
     assert sorted(p.name for p in other.iterdir()) == ["forecast.json", "notes.md"]
+
+
+def test_a_fifo_in_a_history_folder_is_not_read(tmp_path):
+    from turnout_twin.forecast.history import load_history
+
+    h = _history(tmp_path / "h", **{"crossing.csv": "mgt,crossing_change_mm\n1.0,0.5\n"})
+    os.mkfifo(h / "scan.csv")  # opening it for reading would wait for a writer for ever
+    assert load_history(h).crossing[0].change_m == pytest.approx(0.5e-3)

@@ -343,7 +343,7 @@ def boolean(node: Node) -> bool:
     return node.value
 
 
-def sequence(node: Node, *, min_len: int = 0) -> Iterator[Node]:
+def sequence(node: Node, *, min_len: int = 0, max_len: int | None = None) -> Iterator[Node]:
     """The items of a list as Nodes (``key[i]``).
 
     Raises:
@@ -352,8 +352,9 @@ def sequence(node: Node, *, min_len: int = 0) -> Iterator[Node]:
     v = node.value
     if not isinstance(v, list) or len(v) < min_len:
         raise node.fail(f"a list of at least {min_len} item(s)" if min_len else "a list", v)
-    if len(v) > MAX_SEQUENCE_ITEMS:
-        raise node.fail(f"a list of at most {MAX_SEQUENCE_ITEMS} items", v)
+    limit = MAX_SEQUENCE_ITEMS if max_len is None else min(max_len, MAX_SEQUENCE_ITEMS)
+    if len(v) > limit:
+        raise node.fail(f"a list of at most {limit} items", v)
     return (node.at(i, item) for i, item in enumerate(v))
 
 

@@ -92,10 +92,10 @@ def load_traffic(name_or_path: str | os.PathLike[str]) -> Traffic:
     top = mapping(root, ("name", "source", "trains", "days_per_year"), ("description", "dips"))
     vehicles: dict[str, Vehicle] = {}
     trains = []
-    for item in sequence(top["trains"], min_len=1):
+    for item in sequence(top["trains"], min_len=1, max_len=1000):
         tk = mapping(item, ("name", "consist", "trains_per_day", "speed_kmh"), ("source",))
         consist = []
-        for entry in sequence(tk["consist"], min_len=1):
+        for entry in sequence(tk["consist"], min_len=1, max_len=100):
             ek = mapping(entry, ("vehicle", "count"))
             consist.append((_vehicle(ek["vehicle"], path.parent, vehicles),
                             int(number(ek["count"], ge=1, integer=True))))
@@ -106,7 +106,7 @@ def load_traffic(name_or_path: str | os.PathLike[str]) -> Traffic:
                                 trains_per_day=positive(tk["trains_per_day"]),
                                 speed_mean_kmh=positive(sk["mean"]), speed_std_kmh=non_negative(sk["std"])))
     raw_dips = []
-    for item in sequence(opt(top, "dips", [], root)):
+    for item in sequence(opt(top, "dips", [], root), max_len=1000):
         dk = mapping(item, ("depth_mm", "length_m", "weight"), ("source", "label"))
         if "source" in dk:
             string(dk["source"])

@@ -21,6 +21,11 @@ _BEARER_ID = re.compile(r"^B\d{3}$")
 _CHANNEL_ID = re.compile(r"^(B\d{3})-(.+)$")
 SENSOR_KINDS = ("geophone", "accelerometer")
 
+#: a turnout has 50-300 bearers (the largest bundled 121); beyond this the FE model is no turnout
+MAX_BEARERS = 2000
+#: sensor channels of one turnout (bags.limits: a SensorBlock holds at most this many)
+MAX_CHANNELS = 1024
+
 
 @dataclass(frozen=True)
 class Crossing:
@@ -78,7 +83,7 @@ def parse_bearers(node: Node, defaults: dict[str, float], pad_kn_mm: float, trac
     seen: dict[str, int] = {}
     x: list[float] = []
     cols: dict[str, list] = {k: [] for k in ("mass_kg", "length_m", "width_m", "pad", "tb", "void", "src")}
-    for i, item in enumerate(sequence(node, min_len=2)):
+    for i, item in enumerate(sequence(node, min_len=2, max_len=MAX_BEARERS)):
         kids = mapping(item, ("id", "x_m"), _BEARER_KEYS)
         bid = string(kids["id"])
         if not _BEARER_ID.match(bid):
@@ -220,7 +225,7 @@ def parse_sensors(node: Node, ids: tuple[str, ...], index: dict[str, int]) -> tu
             for s, side in enumerate(SIDES):
                 chans[f"{bid}-{side}"] = SensorChannel(f"{bid}-{side}", bid, b, side, s, kind, fn, zeta)
     listed: set[str] = set()
-    for item in sequence(opt(kids, "channels", [], node)):
+    for item in sequence(opt(kids, "channels", [], node), max_len=MAX_CHANNELS):
         ck = mapping(item, ("id",), tuple(_SENSOR_CHECKS) + ("source",))
         cid = string(ck["id"])
         m = _CHANNEL_ID.match(cid)

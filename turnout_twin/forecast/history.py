@@ -165,8 +165,8 @@ def _number(text: str, where: str) -> float:
 def _scan_sections(folder: Path, history: History) -> list[ProfileSection]:
     out: list[ProfileSection] = []
     for p in sorted(folder.rglob("*.csv")):
-        if p.name in ("settlement.csv", "crossing.csv"):
-            continue
+        if p.name in ("settlement.csv", "crossing.csv") or not p.is_file():
+            continue  # a FIFO or device named *.csv would block or never end: only regular files
         try:
             with p.open("rb") as f:  # the first lines only: a large file that is no export is not read
                 head = f.read(2000).decode("utf-8", errors="replace")
