@@ -273,3 +273,18 @@ def test_a_run_stopped_while_its_nodes_start_is_quiet(tmp_path):
     assert wait_for(lambda: all(gone(k.pid) for k in kids), 30)
     text = err.read_text()
     assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
+
+
+def test_a_bag_whose_blocks_do_not_name_their_turnout_takes_the_one_given(tmp_path):
+    import numpy as np
+
+    from turnout_twin.bags import BagError, BagWriter, sensor_block, turnout_for_bag
+
+    with BagWriter(tmp_path / "b") as w:
+        for k in range(60):
+            w.write("geophone/raw", sensor_block(stamp_ns=10**18 + k, turnout_id="", sensor_kind="geophone",
+                                                 channel_ids=["B001-cess"], sample_rate_hz=500.0,
+                                                 data=np.zeros((1, 4), np.float32)), 10**18 + k)
+    assert turnout_for_bag(tmp_path / "b", "uk_56e1_1in13_usp") == "uk_56e1_1in13_usp"
+    with pytest.raises(BagError, match="pass --turnout"):
+        turnout_for_bag(tmp_path / "b", None)

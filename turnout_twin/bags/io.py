@@ -512,17 +512,23 @@ def recorded_turnout(path: str | Path) -> tuple[str, str] | None:
             raise BagError(f"{truth}: 'turnout' is {shown(tid)}; expected a turnout name")
         return tid, str(truth)
     errors: list[BagError] = []
+    unnamed = 0
     for m in read_bag(path, names={"geophone/raw", "accelerometer/raw"}, on_error=errors.append):
         try:
             fid = m.decode().header.frame_id
         except BagError as exc:
             errors.append(exc)
             continue
+        if fid == "":
+            unnamed += 1  # this block does not say (a driver that leaves frame_id empty)
+            if unnamed >= 50:
+                break  # the bag does not say: not worth decoding all of it
+            continue
         if not _TURNOUT_ID.fullmatch(fid):
             raise BagError(f"{path}: {m.topic}: header.frame_id is {shown(fid)}, not a turnout name (the "
                            "contract: frame_id = turnout id); pass --turnout")
         return fid, f"{m.topic} frame_id"
-    if errors:  # nothing readable: why is the better message
+    if errors and not unnamed:  # nothing readable: why is the better message
         raise errors[0]
     return None
 
