@@ -76,6 +76,7 @@ TRAINS = bounded(1, 2000, "trains", integer=True)
 SAMPLE_RATE_HZ = bounded(100.0, 10_000.0, "Hz (seed 004: 500 Hz geophones, 2 kHz accelerometers)")
 RATE = bounded(0.01, 100_000.0, "x real time")
 PASSAGES = bounded(1, 10_000, "passages", integer=True)
+YEARS = bounded(0.0, 50.0, "years (a turnout's life)", lo_open=True)
 
 
 def _lazy(module: str, func: str) -> Handler:
@@ -259,6 +260,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dip-groups", type=GROUPS, metavar="G", help="merge the traffic's dips into G groups (speed)")
     p.add_argument("--speed-points", type=SPEED_POINTS, default=1, metavar="P", help="speeds per train type (default 1: the mean)")
     _add_json(p)
+
+    # plan / compare (issue 17): handlers in turnout_twin/plan/cli.py
+    def plan_common(p: argparse.ArgumentParser, samples_help: str) -> None:
+        _add_turnout(p, required=True)
+        p.add_argument("--traffic", metavar="CFG", required=True, help="traffic config: path or bundled name")
+        p.add_argument("--years", type=YEARS, default=10.0, metavar="Y", help="horizon, years (default 10)")
+        p.add_argument("--regime", metavar="CFG", help="maintenance regime: path or bundled name "
+                       "(config/regimes/NAME.yaml; default condition_based)")
+        p.add_argument("--limits", metavar="CFG", help="limits: path or bundled name (config/limits; default default)")
+        p.add_argument("--samples", type=SAMPLES, metavar="N", help=samples_help)
+        p.add_argument("--seed", type=SEED, default=0, metavar="S", help="random seed of the sampling")
+        p.add_argument("--dip-groups", type=GROUPS, metavar="G", help="merge the traffic's dips into G groups (default 3)")
+        p.add_argument("--start-date", metavar="YYYY-MM-DD", help="date of the start (default today, UTC)")
+        p.add_argument("--out", metavar="DIR", help="also write the JSON and report.html (plan: and plan.rrd) into DIR")
+        _add_json(p)
+
+    p = add("plan", "the maintenance plan: limits, the time each is reached, the interventions of a regime over Y "
+            "years", _lazy("turnout_twin.plan.cli", "run_plan_cli"))
+    plan_common(p, "Monte-Carlo samples behind the bands (default 3)")
+    p.add_argument("--stiffness", metavar="FILE", help="start from estimated trackbed stiffness (estimate-stiffness "
+                   "--json output)")
+    p = add("compare", "scenarios side by side on one turnout: first intervention, interventions per 10 years, "
+            "peak Q, max ballast pressure", _lazy("turnout_twin.plan.cli", "run_compare_cli"))
+    plan_common(p, "Monte-Carlo samples per scenario (default 1: nominal)")
+    p.add_argument("--scenario", metavar="NAME", action="append", required=True,
+                   help="a scenario: bundled name (config/scenarios/NAME.yaml) or path; repeat for more")
 
     p = add("recalibrate", "fit the damage model parameters to measured history",
             _lazy("turnout_twin.forecast.cli", "run_recalibrate"))
