@@ -28,6 +28,8 @@ OWN_FILES: dict[str, tuple[str, ...]] = {
                "report.html", "stiffness.png", "settlement.png", "crossing.png", ".*.json.*.tmp", ".*.tmp"),
     "bag": (),  # a bag folder is replaced as a whole (BagWriter) once recognised
     "recording": (),  # a recording is kept: a restarted recorder adds bags beside the earlier ones
+    "plan": ("plan.json", "compare.json", "report.html", "plan.png", "compare.png", "plan.rrd", ".*.json.*.tmp",
+             ".*.tmp"),  # turnout-twin plan / compare --out
 }
 #: sub-folders the twin writes in an output folder, with the files it writes in them
 OWN_SUBDIRS: dict[str, dict[str, tuple[str, ...]]] = {

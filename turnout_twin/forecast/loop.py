@@ -172,6 +172,13 @@ class ForecastResult:
     params: DamageParams
     loads: list[StepLoads] = field(default_factory=list)
     sample_settlement_max_m: np.ndarray | None = None   # (samples, S) max over bearers, for diagnostics
+    # every Monte-Carlo sample on the nominal grid: what the time to each limit is read from
+    sample_settlement_side_m: np.ndarray | None = None  # (samples, S, B, 2)
+    sample_crossing_change_m: np.ndarray | None = None  # (samples, S)
+    sample_peak_contact_force_max_n: np.ndarray | None = None   # (samples, S)
+    sample_ballast_pressure_max_pa: np.ndarray | None = None    # (samples, S, B): max over ends and the mix
+    structural: Any = None                # forecast.structural.StructuralLoads of the nominal run (S states)
+    stopped: str = ""                     # why the run ended before to_mgt ("" = it reached to_mgt)
 
     def to_message_fields(self, *, stiffness_source: str = "config") -> dict[str, Any]:
         """The fields of ``turnout_twin_msgs/Forecast`` (SI; bearer-major ``b * steps + s``), header excluded."""
@@ -221,7 +228,27 @@ class ForecastResult:
             "steps": int(self.steps), "samples": int(self.samples), "passages": int(self.passages),
             "passages_per_step": int(self.passages_per_step), "wall_time_s": float(self.wall_time_s),
             "parameters_source": self.params.source,
+            **self._structural_json(),
+            **({"stopped": self.stopped} if self.stopped else {}),
         }
+
+    def _structural_json(self) -> dict[str, Any]:
+        st = self.structural
+        if st is None:
+            return {}
+        kn = 1e-3
+        return {"structural": {
+            "bearer_ids": list(self.bearer_ids),
+            "rail_moment_knm": (st.rail_moment_nm.max(axis=2) * kn).round(3).tolist(),
+            "crossing_moment_knm": (st.crossing_moment_nm * kn).round(3).tolist(),
+            "bearer_moment_rail_seat_knm": (st.bearer_moment_rail_seat_nm * kn).round(3).tolist(),
+            "bearer_moment_centre_knm": (st.bearer_moment_centre_nm * kn).round(3).tolist(),
+            "ballast_pressure_kpa": (st.ballast_pressure_pa * kn).round(2).tolist(),
+            "max_rail_moment_knm": float(st.rail_moment_nm.max() * kn),
+            "max_bearer_moment_knm": float(st.bearer_moment_rail_seat_nm.max() * kn),
+            "max_ballast_pressure_kpa": float(st.ballast_pressure_pa.max() * kn),
+            "method": "rail: static FE of the panel under the bogies + the peak Q at the crossing; bearer: rigid, "
+                      "uniform pressure per half; pressure: VTI (forecast/structural.py)"}}
 
 
 @dataclass
@@ -236,6 +263,9 @@ class _Run:
     loads: list
     state: ForecastState
     passages: int = 0
+    pressure_max: list = field(default_factory=list)   # (B,) per record
+    structural: list = field(default_factory=list)     # tuples of PanelStructure.evaluate per record
+    stopped: str = ""
     bearer_ids: tuple = ()
     bearer_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
@@ -273,6 +303,7 @@ class _Context:
         c = turnout.crossing
         self.traj_shift = (float(c.transition_x_m) - self.dmap.transition_from_tip_m) if c is not None else None
         self.q_wheels = list(_DIP_SIDE_WHEELS[DIP_SIDE])
+        self.evolve_crossing, self.structural, self.stop, self.rate_factor = True, False, None, None
 
     def bogie(self, name: str, half_gauge: float) -> BogieModel:
         if name not in self.bogies:
@@ -327,6 +358,15 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
     model = params.settlement_model
     t, tm, idx, loaded = _panel(ctx, stiffness, state.void_gap_m)
     rep = idx[loaded]
+    ps = None
+    if ctx.structural and sample == 0:
+        from .structural import PanelStructure
+        for m in ctx.mix:
+            ctx.bogie(m.vehicle, tm.half_gauge)
+        c = ctx.turnout.crossing
+        ps = PanelStructure(tm, {m.vehicle: ctx.bogies[m.vehicle] for m in ctx.mix}, loaded,
+                            None if c is None else float(c.transition_x_m), dip_side=1 if DIP_SIDE == "6ft" else 0)
+        wheel_static = max(ctx.bogies[m.vehicle].nominal_wheel_load_n for m in ctx.mix)
     st = state.copy()
     run = _Run([st.mgt], [st.axles], [st.settlement_m[rep].copy()], [st.crossing_change_m],
                [ctx.dmap.apply(st.crossing_change_m)[0]], [], [], [], st)
@@ -339,8 +379,19 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
         run.passages += k
         run.q_mean.append(qm)
         run.q_max.append(qx)
+        run.pressure_max.append(loads[1].max(axis=(0, 2)))
+        if ps is not None:
+            run.structural.append(ps.evaluate(qx, wheel_static, loads[0].max(axis=0), loads[1].max(axis=0)))
         if st.mgt >= to_mgt - 1e-12:
             break
+        if ctx.stop is not None and step > 0:
+            why = ctx.stop(st, qx, run)
+            if why:
+                run.stopped = str(why)
+                break
+        factor, max_dn = (None, None) if ctx.rate_factor is None else ctx.rate_factor(st)
+        if factor is not None:
+            rate = rate * np.asarray(factor, float)[rep]
         target = next(m for m in marks if m > st.mgt + 1e-12)
         dn = (target - st.mgt) * ctx.axles_per_mgt
         dn = min(dn, caps.max_step_mgt * ctx.axles_per_mgt)
@@ -350,6 +401,8 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
         if not ctx.evolve_crossing:
             g = 0.0
         dn = min(dn, axles_for_increment(st.crossing_axles, g, caps.max_crossing_increment_m, params.crossing))
+        if max_dn is not None:
+            dn = min(dn, float(max_dn))
         dn = max(dn, 1.0)
         land = abs((st.mgt + dn / ctx.axles_per_mgt) - target) * ctx.axles_per_mgt < 1e-6 * max(dn, 1.0)
         run.loads.append(StepLoads(st.mgt, st.crossing_axles, dn, ctx.weights.copy(), *loads))
@@ -377,11 +430,22 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
     return run
 
 
+def _structural(run: _Run):
+    if not run.structural:
+        return None
+    from .structural import StructuralLoads
+    cols = list(zip(*run.structural))
+    return StructuralLoads(rail_moment_nm=np.stack(cols[0]), crossing_moment_nm=np.array(cols[1]),
+                           bearer_moment_rail_seat_nm=np.stack(cols[2]), bearer_moment_centre_nm=np.stack(cols[3]),
+                           ballast_pressure_pa=np.stack(cols[4]))
+
+
 def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState | None = None,
              params: DamageParams | None = None, samples: int = 1, seed: int = 0,
              progress: bool | None = None, x_range: tuple[float, float] | None = None,
              dt: float | None = DT_FORECAST_S, speed_points: int = 1, dip_groups: int | None = None,
-             checkpoints_mgt: tuple[float, ...] = (), evolve_crossing: bool = True) -> ForecastResult:
+             checkpoints_mgt: tuple[float, ...] = (), evolve_crossing: bool = True, structural: bool = False,
+             stop: Any = None, rate_factor: Any = None) -> ForecastResult:
     """Forecast settlement and crossing change from ``state`` (default: new) to ``to_mgt``.
 
     Args:
@@ -396,6 +460,14 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
         checkpoints_mgt: MGT values the steps must land on (reporting points).
         evolve_crossing: False freezes the crossing geometry at the state's (seed 000's
             long-term runs: rail profiles updated at 2 MGT, then settlement only).
+        structural: also compute the structural loads of every state (nominal run:
+            rail / crossing / bearer moments, ballast pressure; forecast/structural.py).
+        stop: ``stop(state, q_max_n, run) -> str`` checked after every step; a non-empty
+            answer ends that sample's run there (``ForecastResult.stopped``: the plan's
+            limits and the models' validity range).
+        rate_factor: ``rate_factor(state) -> (factor (n, 2) or None, max_step_axles or None)``:
+            a multiplier of the settlement rate per bearer end (disturbed ballast after
+            tamping) and a cap on the step while it changes.
 
     Raises:
         ConfigError: bad arguments (names them), bad damage config.
@@ -418,6 +490,7 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
         x_range = (float(x[0]), float(x[-1]))
     ctx = _Context(turnout, traffic, params, x_range, dt, speed_points, dip_groups, state)
     ctx.evolve_crossing = bool(evolve_crossing)
+    ctx.structural, ctx.stop, ctx.rate_factor = bool(structural), stop, rate_factor
     prog = Progress(turnout.name, to_mgt - state.mgt, samples, enabled=progress)
     rng = np.random.default_rng(seed)
     runs = []
@@ -459,7 +532,11 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
         peak_contact_force_p05_n=pct(qm, 5), peak_contact_force_p95_n=pct(qm, 95),
         steps=len(nom.mgt) - 1, samples=samples, passages=sum(r.passages for r in runs),
         passages_per_step=len(ctx.mix), wall_time_s=0.0, start_mgt=state.mgt, final_state=nom.state,
-        params=params, loads=nom.loads, sample_settlement_max_m=mean_ends.max(axis=2))
+        params=params, loads=nom.loads, sample_settlement_max_m=mean_ends.max(axis=2),
+        sample_settlement_side_m=sett, sample_crossing_change_m=cross,
+        sample_peak_contact_force_max_n=np.stack([on_grid(r, r.q_max) for r in runs]),
+        sample_ballast_pressure_max_pa=np.stack([on_grid(r, r.pressure_max) for r in runs]),
+        structural=_structural(nom), stopped=nom.stopped)
     prog.update(samples - 1, to_mgt - state.mgt, to_mgt - state.mgt, res.steps, force=bool(progress))
     res.wall_time_s = time.perf_counter() - t0
     return res

@@ -1,0 +1,3 @@
+name: baseline
+description: "the turnout and traffic as configured"
+source: "no change"

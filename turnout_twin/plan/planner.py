@@ -1,0 +1,404 @@
+"""The maintenance plan: limits, time to each, and a regime's interventions inside the forecast loop.
+
+``run_plan(turnout, traffic, ...)`` runs
+
+1. the **do-nothing forecast** (``samples`` Monte-Carlo runs, seed 000/003 loop) until the
+   horizon or until the models leave their validity range (limits file,
+   ``model_validity``: said in the output, not extrapolated), and reads from its samples
+   the MGT and date at which every limit is reached (median, 5-95 %);
+2. the **regime** for every sample (the same draws of stiffness and damage parameters):
+   the forecast loop with a stop check after every step; when a trigger limit is reached
+   (or an interval is due) the loop stops there, the intervention changes the state
+   (tamping, crossing repair, pad renewal; turnout_twin/plan/regime.py) and the loop goes
+   on from it. Tamped ballast settles faster (``rate_factor`` of the loop, Sato's
+   consolidation term) until it has consolidated. The nominal sample gives the timeline
+   (which, where, when, the state before and after), the others the 5-95 % band of the
+   date of each intervention (the k-th of its kind).
+
+``compare(...)`` runs the plan of each scenario on the same turnout.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from turnout_twin.damage import damage_params
+from turnout_twin.forecast.loop import DAYS_PER_YEAR, MARGIN_M, _lognormal, _sample_params, forecast
+from turnout_twin.forecast.state import initial_state
+from turnout_twin.vti import TrackModel, crossing_panel_x_range
+
+from .limits import LimitSet, load_limits, percentiles, state_measures, time_to_limits
+from .regime import Regime, load_regime
+
+__all__ = ["PlanSettings", "run_plan", "line_speed_kmh", "reported_bearers"]
+
+GEOMETRY = ("longitudinal_level", "twist", "crossing_geometry_change")
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    years: float = 10.0
+    samples: int = 3
+    seed: int = 0
+    dip_groups: int | None = 3
+    start_date: _dt.date = _dt.date(2027, 1, 1)
+    structural: bool = True
+
+
+def line_speed_kmh(traffic: Any) -> float:
+    """The line speed the limits' speed band is chosen by: the fastest train type's mean speed."""
+    return max(t.speed_mean_kmh for t in traffic.trains)
+
+
+def reported_bearers(turnout: Any) -> np.ndarray:
+    """Indices (into the turnout) of the bearers the forecast reports (the loaded part of its panel)."""
+    xr = crossing_panel_x_range(turnout)
+    if xr is None:
+        x = np.asarray(turnout.bearer_x_m)
+        xr = (float(x[0]), float(x[-1]))
+    tm = TrackModel.from_turnout(turnout, x_range=xr)
+    x = tm.bearer_x
+    loaded = (x >= x[0] + MARGIN_M - 1e-9) & (x <= x[-1] - MARGIN_M + 1e-9)
+    return np.array([turnout.bearer_index(b) for b, keep in zip(tm.bearer_ids, loaded) if keep])
+
+
+class _Dates:
+    def __init__(self, traffic: Any, start: _dt.date):
+        self.days_per_mgt = DAYS_PER_YEAR / traffic.mgt_per_year
+        self.start = start
+
+    def __call__(self, mgt: float) -> str:
+        return (self.start + _dt.timedelta(days=float(mgt) * self.days_per_mgt)).isoformat()
+
+
+def _validity(limits: LimitSet, rep: np.ndarray):
+    def check(st, q_max_n: float) -> str:
+        if q_max_n > limits.validity_peak_contact_force_n:
+            return (f"peak contact force {q_max_n / 1e3:.0f} kN beyond the models' range "
+                    f"({limits.validity_peak_contact_force_n / 1e3:.0f} kN, {limits.file}: model_validity)")
+        if st.crossing_change_m > limits.validity_crossing_change_m:
+            return (f"crossing geometry change {st.crossing_change_m * 1e3:.2f} mm beyond the models' range "
+                    f"({limits.validity_crossing_change_m * 1e3:.1f} mm)")
+        s = float(st.settlement_m[rep].max())
+        if s > limits.validity_settlement_m:
+            return f"settlement {s * 1e3:.1f} mm beyond the models' range ({limits.validity_settlement_m * 1e3:.0f} mm)"
+        return ""
+    return check
+
+
+def _summary(st, rep: np.ndarray, x: np.ndarray, limits: LimitSet, q_max_n: float | None = None) -> dict[str, Any]:
+    m = state_measures(st.settlement_m[rep], x, st.crossing_change_m, q_max_n or 0.0, None, limits)
+    out = {"mgt": round(float(st.mgt), 4), "max_settlement_mm": round(float(st.settlement_m[rep].max()) * 1e3, 4),
+           "max_longitudinal_level_mm": round(float(m["longitudinal_level"].max()) * 1e3, 4),
+           "max_twist_mm_per_m": round(float(m["twist"].max()) * 1e3, 4),
+           "crossing_change_mm": round(float(st.crossing_change_m) * 1e3, 4)}
+    return out
+
+
+@dataclass
+class _RegimeRun:
+    events: list            # dicts (nominal detail)
+    segments: list          # ForecastResult per segment
+    validity: tuple | None  # (mgt, reason)
+    stops: int
+
+
+def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, horizon: float, rep, x_rep,
+                settings: PlanSettings, nominal: bool) -> _RegimeRun:
+    n = turnout.n_bearers
+    state = initial_state(turnout, trackbed_stiffness_n_per_m=k)
+    k0 = np.array(k, float)
+    mgt_per_year = traffic.mgt_per_year
+    axles_per_mgt = traffic.axles_per_day / (traffic.gross_tonnes_per_day / 1e6)
+    tamping = regime.get("tamping")
+    law = tamping.post_tamping if tamping is not None else None
+    decay_axles = law.decay_mgt * axles_per_mgt if law is not None else 1.0
+    tamped_at = np.full((n, 2), -np.inf)
+    last = {iv.kind: -np.inf for iv in regime.interventions}
+    due = {iv.kind: iv.interval_years * mgt_per_year for iv in regime.interventions if iv.interval_years}
+    renewed_mgt = 0.0
+    ageing = regime.pad_stiffening_per_mgt > 0
+    next_age = regime.ageing_step_mgt if ageing else np.inf
+    valid = _validity(limits, rep)
+    limit_objs = {name: limits.get(name) for iv in regime.interventions for name in iv.limits}
+    events: list = []
+    segments: list = []
+    reason_holder: dict = {}
+
+    def rate_factor(st):
+        if law is None or not np.isfinite(tamped_at).any():
+            return None, None
+        since = st.axles - tamped_at
+        f = np.where(np.isfinite(since), 1.0 + (law.initial_rate_factor - 1.0) * np.exp(-np.clip(since, 0, None)
+                                                                                       / decay_axles), 1.0)
+        young = np.isfinite(since) & (since < 4.0 * decay_axles)
+        return f, (decay_axles / 4.0 if young.any() else None)
+
+    def stop(st, q_max_n, run):
+        why = valid(st, q_max_n)
+        if why:
+            return "validity: " + why
+        meas = None
+        for iv in regime.interventions:
+            if not iv.limits or st.mgt - last[iv.kind] < regime.min_interval_mgt:
+                continue
+            if meas is None:
+                meas = state_measures(st.settlement_m[rep], x_rep, st.crossing_change_m, q_max_n, None, limits)
+            for name in iv.limits:
+                lim = limit_objs[name]
+                if np.max(meas[lim.quantity]) >= lim.value:
+                    reason_holder["meas"] = meas
+                    return f"limit:{iv.kind}:{name}"
+        # fixed intervals and the ageing update after the limits: a limit reached on the same step wins
+        for kind, m in due.items():
+            if st.mgt >= m - 1e-9:
+                return f"due:{kind}"
+        if st.mgt >= next_age - 1e-9:
+            return "ageing"
+        return ""
+
+    validity = None
+    stops = 0
+    while state.mgt < horizon - 1e-9 and stops < 10_000:
+        marks = tuple(sorted(m for m in list(due.values()) + [next_age] if state.mgt + 1e-9 < m < horizon))
+        res = forecast(turnout, traffic, horizon, state=state, params=params, samples=1, progress=False,
+                       dip_groups=settings.dip_groups, checkpoints_mgt=marks, stop=stop, rate_factor=rate_factor,
+                       structural=settings.structural and nominal)
+        segments.append(res)
+        state = res.final_state.copy()
+        why = res.stopped
+        if not why:
+            break
+        stops += 1
+        if why.startswith("validity"):
+            validity = (float(state.mgt), why[len("validity: "):])
+            break
+        if why == "ageing":
+            factor = min(regime.pad_max_factor, 1.0 + regime.pad_stiffening_per_mgt * (state.mgt - renewed_mgt))
+            state.trackbed_stiffness_n_per_m = k0 * factor
+            next_age = state.mgt + regime.ageing_step_mgt
+            continue
+        if why.startswith("due:"):
+            kind, trigger = why[4:], "interval"
+            iv = regime.get(kind)
+            due[kind] = state.mgt + iv.interval_years * mgt_per_year
+        else:
+            _, kind, trigger = why.split(":", 2)
+            iv = regime.get(kind)
+        before = _summary(state, rep, x_rep, limits, float(res.peak_contact_force_max_n[-1]))
+        where: list[str] = []
+        if kind == "tamping":
+            if trigger == "interval":
+                idx = rep
+            else:
+                meas = reason_holder.get("meas") or state_measures(state.settlement_m[rep], x_rep,
+                                                                    state.crossing_change_m, 0.0, None, limits)
+                over = np.zeros(rep.size, bool)
+                for name in iv.limits:
+                    lim = limits.get(name)
+                    if lim.quantity in ("longitudinal_level", "twist"):
+                        over |= meas[lim.quantity] >= lim.value * 0.999
+                if not over.any():
+                    over[:] = True
+                xo = x_rep[over]
+                near = (x_rep[:, None] >= xo.min() - iv.extent_m - 1e-9) & (x_rep[:, None] <= xo.max() + iv.extent_m + 1e-9)
+                idx = rep[near[:, 0]]
+            state.settlement_m[idx] *= (1.0 - iv.restored_fraction)
+            tamped_at[idx] = state.axles
+            ids = [turnout.bearer_ids[i] for i in idx]
+            where = [ids[0], ids[-1]] if len(ids) > 1 else ids
+        elif kind == "crossing_repair":
+            state.crossing_change_m = 0.0
+            state.crossing_axles = 0.0
+            state.crossing_dip_increase_m = 0.0
+            where = ["crossing"]
+        elif kind == "pad_renewal":
+            state.trackbed_stiffness_n_per_m = k0.copy()
+            renewed_mgt = state.mgt
+            where = ["all bearers"]
+        last[kind] = state.mgt
+        ev = {"kind": kind, "where": where, "mgt": round(float(state.mgt), 4), "trigger": trigger}
+        if nominal:
+            ev["bearers_treated"] = len(idx) if kind == "tamping" else None
+            ev["state_before"] = before
+            ev["state_after"] = _summary(state, rep, x_rep, limits)
+        events.append(ev)
+    return _RegimeRun(events, segments, validity, stops)
+
+
+def _timeline(segments: list, limits: LimitSet, dates: _Dates) -> dict[str, Any]:
+    cols: dict[str, list] = {k: [] for k in ("mgt", "max_settlement_mm", "max_longitudinal_level_mm",
+                                             "max_twist_mm_per_m", "crossing_change_mm", "peak_contact_force_kn",
+                                             "max_ballast_pressure_kpa", "max_rail_moment_knm",
+                                             "max_bearer_moment_knm", "crossing_moment_knm")}
+    per_bearer: list = []
+    for res in segments:
+        side = res.sample_settlement_side_m[0]
+        meas = state_measures(side, res.bearer_x_m, 0.0, 0.0, None, limits)
+        cols["mgt"] += res.mgt.round(5).tolist()
+        cols["max_settlement_mm"] += (res.settlement_m.max(axis=1) * 1e3).round(4).tolist()
+        cols["max_longitudinal_level_mm"] += (meas["longitudinal_level"].max(axis=1) * 1e3).round(4).tolist()
+        cols["max_twist_mm_per_m"] += (meas["twist"].max(axis=1) * 1e3).round(4).tolist()
+        cols["crossing_change_mm"] += (res.crossing_change_m * 1e3).round(4).tolist()
+        cols["peak_contact_force_kn"] += (res.peak_contact_force_max_n / 1e3).round(2).tolist()
+        cols["max_ballast_pressure_kpa"] += (res.sample_ballast_pressure_max_pa[0].max(axis=1) / 1e3).round(2).tolist()
+        st = res.structural
+        if st is not None:
+            cols["max_rail_moment_knm"] += (st.rail_moment_nm.max(axis=(1, 2)) / 1e3).round(3).tolist()
+            cols["max_bearer_moment_knm"] += (st.bearer_moment_rail_seat_nm.max(axis=1) / 1e3).round(3).tolist()
+            cols["crossing_moment_knm"] += (st.crossing_moment_nm / 1e3).round(3).tolist()
+        per_bearer.append(res.settlement_m)
+    cols["date"] = [dates(m) for m in cols["mgt"]]
+    if not cols["max_rail_moment_knm"]:
+        for k in ("max_rail_moment_knm", "max_bearer_moment_knm", "crossing_moment_knm"):
+            cols.pop(k)
+    return cols
+
+
+def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", regime: Regime | str = "condition_based",
+             settings: PlanSettings = PlanSettings(), state_stiffness: np.ndarray | None = None,
+             stiffness_std: np.ndarray | None = None) -> dict[str, Any]:
+    """The plan of one turnout under one traffic (``plan --json``, INTERFACES.md, plus more keys).
+
+    ``state_stiffness`` (n, 2): trackbed stiffness estimates to start from (e.g.
+    ``estimate-stiffness --json``), with their std for the sampling.
+
+    Raises:
+        ConfigError: bad limits / regime file, a regime naming a limit the file lacks.
+    """
+    t0 = time.perf_counter()
+    if isinstance(limits, str):
+        limits = load_limits(limits, speed_kmh=line_speed_kmh(traffic))
+    if isinstance(regime, str):
+        regime = load_regime(regime, known_limits=tuple(limits.names()))
+    else:
+        for iv in regime.interventions:
+            for name in iv.limits:
+                limits.get(name)
+    params = damage_params(turnout)
+    horizon = float(settings.years) * traffic.mgt_per_year
+    dates = _Dates(traffic, settings.start_date)
+    rep = reported_bearers(turnout)
+    x_rep = np.asarray(turnout.bearer_x_m, float)[rep]
+    k_nom = np.array(turnout.trackbed_stiffness_n_per_m if state_stiffness is None else state_stiffness, float)
+
+    # 1. do nothing: when is each limit reached (every sample stops where the models end)
+    valid = _validity(limits, rep)
+    base = forecast(turnout, traffic, horizon, samples=settings.samples, seed=settings.seed, progress=False,
+                    dip_groups=settings.dip_groups, stop=lambda st, q, run: valid(st, q),
+                    state=initial_state(turnout, trackbed_stiffness_n_per_m=k_nom,
+                                        trackbed_stiffness_std_n_per_m=stiffness_std),
+                    structural=settings.structural)
+    lim_rows = time_to_limits(base, limits, date_of=dates)
+
+    # 2. the regime, sample by sample with the forecast's own draws
+    rng = np.random.default_rng(settings.seed)
+    runs: list[_RegimeRun] = []
+    for s in range(settings.samples):
+        k, p = k_nom, params
+        if s > 0:
+            if stiffness_std is not None:
+                cv = stiffness_std / k_nom
+                k = k_nom * np.exp(np.sqrt(np.log1p(cv * cv)) * rng.standard_normal(k_nom.shape))
+            else:
+                k = k_nom * _lognormal(rng, params.uncertainty.trackbed_stiffness_cv, k_nom.shape)
+            p = _sample_params(params, rng)
+        runs.append(_regime_run(turnout, traffic, p, k, limits, regime, horizon, rep, x_rep, settings, s == 0))
+    nom = runs[0]
+    interventions = []
+    seen: dict[str, int] = {}
+    for ev in nom.events:
+        i = seen.get(ev["kind"], 0)
+        seen[ev["kind"]] = i + 1
+        mg = []
+        for r in runs:
+            same = [e for e in r.events if e["kind"] == ev["kind"]]
+            mg.append(same[i]["mgt"] if i < len(same) else np.inf)
+        pct = percentiles(mg)
+        row = dict(ev)
+        row.update(date=dates(ev["mgt"]), date_p05=None if pct["p05"] is None else dates(pct["p05"]),
+                   date_p95=None if pct["p95"] is None else dates(pct["p95"]),
+                   mgt_p05=pct["p05"], mgt_p95=pct["p95"])
+        interventions.append(row)
+    counts = {kind: sum(1 for e in nom.events if e["kind"] == kind) for kind in ("tamping", "crossing_repair",
+                                                                                  "pad_renewal")}
+    first = interventions[0] if interventions else None
+    timeline = _timeline(nom.segments, limits, dates)
+    reached_geometry = [r for r in lim_rows if r["quantity"] in GEOMETRY and r["reached_mgt"]["p50"] is not None]
+    first_limit = min(reached_geometry, key=lambda r: r["reached_mgt"]["p50"], default=None)
+    st = base.structural
+    out = {
+        "turnout": turnout.name, "traffic": traffic.name, "regime": regime.name, "limits_file": limits.file,
+        "line_speed_kmh": limits.speed_kmh, "horizon_years": float(settings.years), "horizon_mgt": round(horizon, 4),
+        "mgt_per_year": round(traffic.mgt_per_year, 4), "start_date": settings.start_date.isoformat(),
+        "samples": settings.samples,
+        "limits": lim_rows,
+        "first_limit": None if first_limit is None else {k: first_limit[k] for k in ("name", "location", "reached_mgt",
+                                                                                     "reached_date")},
+        "do_nothing": {"until_mgt": round(float(base.mgt[-1]), 4), "until_date": dates(float(base.mgt[-1])),
+                       "stopped": base.stopped or None, "steps": base.steps},
+        "interventions": interventions,
+        "counts": counts,
+        "interventions_per_10_years": round(len(interventions) * 10.0 / float(settings.years), 3),
+        "first_intervention": None if first is None else {
+            "kind": first["kind"], "date": first["date"], "mgt": first["mgt"], "date_p05": first["date_p05"],
+            "date_p95": first["date_p95"], "where": first["where"]},
+        "beyond_validity": None if nom.validity is None else {
+            "mgt": round(nom.validity[0], 4), "date": dates(nom.validity[0]), "reason": nom.validity[1],
+            "note": "the plan stops here: the models are not extrapolated beyond their range"},
+        "timeline": timeline,
+        "peak_contact_force_kn": round(max(timeline["peak_contact_force_kn"]), 2),
+        "max_ballast_pressure_kpa": round(max(timeline["max_ballast_pressure_kpa"]), 2),
+        "regime_source": regime.source,
+        "steps": int(sum(s.steps for s in nom.segments)),
+        "passages": int(base.passages + sum(s.passages for r in runs for s in r.segments)),
+    }
+    if st is not None:
+        out["structural_do_nothing_start"] = {
+            "bearer_ids": list(base.bearer_ids),
+            "rail_moment_knm": (st.rail_moment_nm[0].max(axis=1) / 1e3).round(3).tolist(),
+            "bearer_moment_rail_seat_knm": (st.bearer_moment_rail_seat_nm[0] / 1e3).round(3).tolist(),
+            "bearer_moment_centre_knm": (st.bearer_moment_centre_nm[0] / 1e3).round(3).tolist(),
+            "ballast_pressure_kpa": (st.ballast_pressure_pa[0] / 1e3).round(2).tolist(),
+            "crossing_moment_knm": round(float(st.crossing_moment_nm[0]) / 1e3, 3)}
+    out["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    return out
+
+
+def compare(turnout: Any, traffic: Any, scenarios: list, *, limits: str = "default",
+            regime: str = "condition_based", settings: PlanSettings = PlanSettings(samples=1)) -> dict[str, Any]:
+    """``compare --json``: the plan of every scenario (``Scenario`` objects) on the same turnout.
+
+    Each scenario's limits are chosen by its own line speed (a speed restriction moves the
+    longitudinal level to another EN 13848-5 band).
+    """
+    from .scenario import apply_scenario
+    t0 = time.perf_counter()
+    rows = []
+    for sc in scenarios:
+        t, tr = apply_scenario(sc, turnout, traffic)
+        p = run_plan(t, tr, limits=limits, regime=regime, settings=settings)
+        lim = {r["name"]: r for r in p["limits"]}
+        cross = lim.get("crossing_geometry_change_al", {}).get("reached_mgt", {}).get("p50")
+        fi = p["first_intervention"]
+        rows.append({
+            "name": sc.name, "description": sc.description, "source": sc.source,
+            "turnout": t.name, "traffic": tr.name, "mgt_per_year": p["mgt_per_year"],
+            "line_speed_kmh": p["line_speed_kmh"],
+            "first_intervention_date": None if fi is None else fi["date"],
+            "first_intervention_kind": None if fi is None else fi["kind"],
+            "first_intervention_mgt": None if fi is None else fi["mgt"],
+            "interventions_per_10_years": p["interventions_per_10_years"], "counts": p["counts"],
+            "peak_contact_force_kn": p["peak_contact_force_kn"],
+            "max_ballast_pressure_kpa": p["max_ballast_pressure_kpa"],
+            "first_limit": p["first_limit"],
+            "crossing_limit_mgt": cross,
+            "crossing_limit_date": lim.get("crossing_geometry_change_al", {}).get("reached_date", {}).get("p50"),
+            "beyond_validity": p["beyond_validity"],
+            "wall_time_s": p["wall_time_s"]})
+    return {"turnout": turnout.name, "traffic": traffic.name, "regime": regime, "horizon_years": settings.years,
+            "samples": settings.samples, "scenarios": rows, "wall_time_s": round(time.perf_counter() - t0, 3)}
