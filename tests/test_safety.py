@@ -328,7 +328,9 @@ def _passage(site, mutate=None, speed=23.4, kind="geophone", ids=None):
 
 
 def test_good_channels_pass_the_plausibility_checks(site):
-    for kind, speed in (("geophone", 23.4), ("geophone", -40.0), ("geophone", 10.0), ("accelerometer", 23.4)):
+    # 2 m/s: the slowest case measured, where the downward excursion is least dominant (ratio 0.53)
+    for kind, speed in (("geophone", 23.4), ("geophone", -40.0), ("geophone", 10.0), ("geophone", 2.0),
+                        ("accelerometer", 23.4)):
         p, _ = _passage(site, speed=speed, kind=kind)
         assert set(p.channel_status) == {"ok"}, (kind, speed, p.channel_status)
 

@@ -59,9 +59,13 @@ class PassageParams:
                                           # configured bearer (x = x0 + v lag) is not where the config says
                                           # (swapped cables, wrong bearer): left out. Seen on good channels:
                                           # at most 0.17 m (VTI campaigns); adjacent bearers are >= 0.6 m apart
-    min_polarity_ratio: float = 0.5       # under a train a bearer deflects down: the downward excursion is
-                                          # the larger one (max / (max - min) of the deflection 0.53-0.74 on
-                                          # VTI and BOEF trains, 10-40 m/s); a channel group below is reversed
+    min_acceleration_m_per_s2: float = 0.05  # below this the train is taken at constant speed (a service
+                                             # brake is ~0.5-1 m/s^2; speed estimates scatter ~0.01 m/s^2)
+    min_polarity_ratio: float = 0.45      # under a train a bearer deflects down: the downward excursion is
+                                          # the larger one (max / (max - min) of the deflection, channel mean
+                                          # 0.53 at 2 m/s to 0.74 at 40 m/s on BOEF trains, 0.60-0.64 on the VTI
+                                          # campaigns); all channels below this mean are taken as reversed, the
+                                          # ambiguous band 0.45-0.5 (very slow trains) is let through
 
 
 @dataclass(frozen=True)
@@ -281,6 +285,54 @@ def estimate_speed(lags: np.ndarray, x_m: np.ndarray) -> tuple[float, float]:
     return v, float(np.sqrt(max(cov[0, 0], 0.0)))
 
 
+def estimate_acceleration(defl: np.ndarray, x_m: np.ndarray, fs: float
+                          ) -> tuple[float, float, float, float, float]:
+    """(speed when the train's front crosses the array, speed when its rear does, the times of
+    both, s from the window start, the standard deviation of the speed difference) from when
+    each channel has seen 10 % and 90 % of its motion.
+
+    The cumulative energy of a channel's deflection reaches a given fraction when the same
+    part of the train is over it, whatever its polarity: x against that time is the
+    trajectory of that part of the train. Both are signed (+ towards increasing x).
+    """
+    e = np.cumsum(np.nan_to_num(defl) ** 2, axis=1)
+    e = e / np.maximum(e[:, -1:], 1e-300)
+    t = np.arange(defl.shape[1]) / fs
+    out = []
+    for frac in (0.1, 0.9):
+        tc = np.array([np.interp(frac, row, t) for row in e])
+        if np.ptp(tc) <= 0:
+            raise PassageError("train speed: every channel saw the train at the same time")
+        # time against position: the slope is 1 / v, its scatter the timing error of each channel
+        if tc.size > 2:
+            (slope, _), cov = np.polyfit(x_m, tc, 1, cov=True)
+            rel = float(np.sqrt(max(cov[0, 0], 0.0)) / abs(slope)) if slope else np.inf
+        else:
+            slope, rel = np.polyfit(x_m, tc, 1)[0], np.inf
+        out.append((1.0 / slope if slope else np.inf, float(np.mean(tc)), rel))
+    (v_front, t_front, r_front), (v_rear, t_rear, r_rear) = out
+    return v_front, v_rear, t_front, t_rear, float(np.hypot(r_front * v_front, r_rear * v_rear))
+
+
+def constant_speed_clock(n: int, fs: float, v_front: float, v_rear: float, t_front: float, t_rear: float
+                         ) -> tuple[np.ndarray, float]:
+    """Times (s) of a resampling on which the train moves at a constant speed, and that speed.
+
+    Speed linear in time through (t_front, |v_front|) and (t_rear, |v_rear|), held at 20 %
+    of the lower one at least where it is extrapolated; sample j of the new clock is where
+    the train has travelled j / fs times the mean of the two speeds.
+    """
+    t = np.arange(n) / fs
+    u0, u1 = abs(v_front), abs(v_rear)
+    a = (u1 - u0) / (t_rear - t_front)
+    u = np.maximum(u0 + a * (t - t_front), 0.2 * min(u0, u1))
+    dist = np.concatenate([[0.0], np.cumsum(0.5 * (u[1:] + u[:-1]) / fs)])
+    v = 0.5 * (u0 + u1)
+    tau = dist / v
+    n_new = int(np.floor(tau[-1] * fs)) + 1
+    return np.interp(np.arange(n_new) / fs, tau, t), v
+
+
 # --- 4. axles --------------------------------------------------------------------------------------
 def stacked_signature(defl: np.ndarray, lags: np.ndarray, fs: float) -> np.ndarray:
     """Mean normalised deflection in the reference channel's time frame."""
@@ -375,6 +427,24 @@ def analyse_passage(window: PassageWindow, channels: Mapping[str, SensorChannel]
                            f"have {[ids[c] for c in good]} (status {dict(zip(ids, status))})")
     defl = np.full(data.shape, np.nan)
     defl[good] = deflection(window, [channels[ids[c]] for c in good], p, data[good])
+    # a train accelerating or braking over the array (0.5 m/s^2 changes a 200 m train's speed by
+    # a third while it passes): the deflections are resampled on a clock on which it moves at a
+    # constant speed, so time shifts, axle spacings and the vehicle match hold; amplitudes are
+    # those of the original samples
+    clock_s = None
+    x_good = x_all[good]
+    if np.ptp(x_good) > 0:
+        v_f, v_r, t_f, t_r, dv_std = estimate_acceleration(defl[good], x_good, fs)
+        dt_fr = max(t_r - t_f, 1e-9)
+        accel = (abs(v_r) - abs(v_f)) / dt_fr
+        if abs(accel) > max(p.min_acceleration_m_per_s2, 3.0 * dv_std / dt_fr) and np.sign(v_f) == np.sign(v_r) \
+                and MIN_SPEED_M_PER_S <= min(abs(v_f), abs(v_r)) <= MAX_SPEED_M_PER_S:
+            clock_s, _ = constant_speed_clock(defl.shape[1], fs, v_f, v_r, t_f, t_r)
+            t_orig = np.arange(defl.shape[1]) / fs
+            warped = np.full((defl.shape[0], clock_s.size), np.nan)
+            for c in good:
+                warped[c] = np.interp(clock_s, t_orig, defl[c])
+            defl = warped
     # plausibility against the train, so that a channel wired the other way round or cabled to
     # another bearer's logger input is left out with its reason instead of skewing everything
     xg = x_all[good]
@@ -427,7 +497,8 @@ def analyse_passage(window: PassageWindow, channels: Mapping[str, SensorChannel]
         idx_c = np.clip(np.round(axle_idx + shift).astype(int), 0, defl.shape[1] - 1)
         noise = float(np.std(np.diff(defl[c, :quiet]))) / np.sqrt(2.0)
         ptp[c], ptp_std[c] = peak_to_trough(defl[c], idx_c, groups, fs, speed, noise)
-    first_axle_ns = window.t0_ns + int(round(axle_idx[0] / fs * 1e9))
+    first_axle_s = axle_idx[0] / fs if clock_s is None else float(clock_s[min(int(axle_idx[0]), clock_s.size - 1)])
+    first_axle_ns = window.t0_ns + int(round(first_axle_s * 1e9))
     end_ns = window.t0_ns + int(round(window.data.shape[1] / fs * 1e9))
     return Passage(passage_id=f"{turnout_id or 'turnout'}-{window.sensor_kind}-{first_axle_ns}", start_ns=window.t0_ns, end_ns=end_ns,
                    first_axle_ns=first_axle_ns, speed_m_per_s=speed, speed_std_m_per_s=v_std,
