@@ -84,7 +84,7 @@ class Case:
     damping_ratio: float = 0.6
     noise_m_per_s: float = 5e-6               # white, rms
     hum_m_per_s: float = 0.0                  # 50 Hz mains pick-up, amplitude
-    drift_m_per_s: float = 0.0                # slow random ground motion, rms
+    drift_m_per_s: float = 0.0                # ground motion below ~1 Hz, rms velocity (sensed by the geophone)
     dead_channels: tuple[str, ...] = ()
     reversed_channels: tuple[str, ...] = ()
     sample_rate_hz: float = 500.0
@@ -168,6 +168,12 @@ def simulate_train(case: Case, fe: TrackFE, ext: int, train: Train, rng: np.rand
         w = quasi_static(fe, sensors, axle_x, loads)
         vel_down = np.gradient(w, 1.0 / fs, axis=0)
     v_up = -vel_down.T
+    if case.drift_m_per_s:
+        # ambient ground motion below ~1 Hz (microseism, traffic): the ground moves, the
+        # geophone senses it through its own response like the bearer's motion
+        sos_lf = signal.butter(2, 1.0, fs=fs, output="sos")
+        d = signal.sosfilt(sos_lf, rng.normal(0.0, 1.0, v_up.shape), axis=-1)
+        v_up = v_up + case.drift_m_per_s * d / max(float(np.std(d)), 1e-30)
     # the logger's anti-alias filter, then the output rate
     sos = signal.butter(4, 0.4 * fs_out, fs=fs, output="sos")
     sig = geophone(v_up, fs, case.natural_frequency_hz, case.damping_ratio)
@@ -176,10 +182,6 @@ def simulate_train(case: Case, fe: TrackFE, ext: int, train: Train, rng: np.rand
     sig = sig + rng.normal(0.0, case.noise_m_per_s, sig.shape)
     if case.hum_m_per_s:
         sig += case.hum_m_per_s * np.sin(2 * np.pi * 50.0 * tt_out + rng.uniform(0, 2 * np.pi, (sig.shape[0], 1)))
-    if case.drift_m_per_s:
-        sos_lf = signal.butter(2, 1.0, fs=fs_out, output="sos")
-        d = signal.sosfilt(sos_lf, rng.normal(0.0, 1.0, sig.shape), axis=-1)
-        sig += case.drift_m_per_s * d / max(np.std(d), 1e-30)
     # 16-bit logger over +-0.3 m/s
     lsb = 0.6 / 2 ** 16
     sig = np.clip(np.round(sig / lsb) * lsb, -0.3, 0.3)

@@ -33,4 +33,6 @@ def run_case(name: str, root: str | Path, *, settings=None, quiet: bool = True) 
     res["wall_time_s"] = time.perf_counter() - t0
     res["passages"] = doc["passages_used"]
     res["per_passage_s"] = res["wall_time_s"] / max(1, doc["passages_used"])
+    res["void_evidence"] = doc.get("void_evidence", [])
+    res["degraded"] = doc.get("degraded", [])
     return res

@@ -109,8 +109,8 @@ def geophone_off(seed: int = 10) -> Case:
 
 
 def field_noise(seed: int = 11) -> Case:
-    # ambient ground motion and logger noise of a busy site: 30 um/s rms white, 50 Hz pick-up,
-    # slow ground motion below 1 Hz (about 10x the quiet-site levels)
+    # a busy site: logger and pick-up noise 30 um/s rms white (6x the quiet site), 50 Hz mains
+    # hum of 30 um/s, and ground motion below 1 Hz of 20 um/s rms (traffic, microseism)
     return _soft(seed, name="field_noise", noise_m_per_s=3e-5, hum_m_per_s=3e-5, drift_m_per_s=2e-5)
 
 

@@ -71,6 +71,14 @@ def _apply(x: np.ndarray, fs: float, gain_fn) -> np.ndarray:
     return np.fft.irfft(spec, n=nfft, axis=-1)[..., :n]
 
 
+def highpass(x: np.ndarray, fs: float, *, highpass_hz: float = DEFAULT_HIGHPASS_HZ,
+             highpass_order: int = DEFAULT_HIGHPASS_ORDER) -> np.ndarray:
+    """The zero-phase high-pass of the corrections below, alone (last axis time): what the
+    sensor chain does to a displacement signal, for a model to predict the measured values."""
+    _check_positive(fs=fs, highpass_hz=highpass_hz)
+    return _apply(x, fs, lambda f: butterworth_highpass_gain(f, highpass_hz, highpass_order))
+
+
 def geophone_to_displacement(v_out: np.ndarray, fs: float, *, natural_frequency_hz: float, damping_ratio: float,
                              highpass_hz: float = DEFAULT_HIGHPASS_HZ, highpass_order: int = DEFAULT_HIGHPASS_ORDER,
                              regularisation: float = DEFAULT_REGULARISATION) -> np.ndarray:

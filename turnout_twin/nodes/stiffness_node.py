@@ -29,7 +29,7 @@ from turnout_twin.interfaces import PASSAGES, STIFFNESS
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE, TwinNode, run_node
 from turnout_twin.nodes.convert import passage_arrays, to_time
 from turnout_twin.stiffness.calibrate import CalibrationSettings, calibrate, calibration_track
-from turnout_twin.stiffness.estimate import track_passages, tracker_from_calibration
+from turnout_twin.stiffness.estimate import track_passages, tracker_from_calibration, void_flags
 from turnout_twin.persist import STATE_VERSION, StateError, atomic_write_json, move_aside, read_state
 from turnout_twin.stiffness.measurements import PassageData
 from turnout_twin.stiffness.tracker import StiffnessTracker
@@ -145,7 +145,7 @@ class StiffnessNode(TwinNode):
         msg.passages_used = len(tr.passages)
         msg.last_passage_id = passage_id
         msg.traffic_mgt = float(self.traffic_mgt)
-        voids = tr.void_flags() | cal.void_candidates
+        voids = void_flags(cal, tr)
         changes = tr.change_flags()
         k, ksd, lsd = tr.stiffness_n_per_m, tr.stiffness_std_n_per_m, tr.log_std
         for b_t, bid in enumerate(self.turnout.bearer_ids):

@@ -49,7 +49,8 @@ class CalibrationSettings:
     along_log_std: float = 0.3      # ln units: an unmeasured end's departure from its neighbours' line
     across_log_std: float = 0.5     # ln units between the two ends of a bearer with an unmeasured end
     prior_log_std: float = 1.5      # ln units around the BOEF first estimate (weak)
-    void_ratio: float = 0.45        # candidate void: below this fraction of the observed neighbours' median
+    void_ratio: float = 0.45        # soft spot: below this fraction of the observed neighbours' median
+    void_test_ratio: float = 0.7    # tested for free play (void) below this fraction
     void_neighbours: int = 4
     min_void_gap_m: float = 1e-5    # bound of a candidate's gap (the model switches preload off for g > 0)
     max_void_gap_m: float = 5e-3
@@ -85,6 +86,8 @@ class CalibrationSettings:
     # bearer 3 read 3.6 kN/mm; the softest ballast ends there 12-16 kN/mm)
     hanging_below_kn_per_mm: float = 6.0
     max_active_set_iterations: int | None = None  # None: the VTI default (vti.static)
+    measurement_highpass_hz: float | None = None  # the ingest's drift high-pass (None: PassageParams' default)
+    measurement_margin_s: float = 6.0             # quiet recording either side of a passage
 
 
 @dataclass
@@ -343,7 +346,8 @@ def _fit(tm, sets: Sequence[Measurements], corr: Sequence[np.ndarray], theta0: n
 def dynamic_log_ratio(turnout_ext: Turnout, tm, m: Measurements, log_k: np.ndarray, gap: np.ndarray,
                       vehicles: dict[str, Vehicle], s: CalibrationSettings) -> np.ndarray:
     """ln(dynamic / quasi-static) peak-to-trough per group of `m`, at its mean speed."""
-    from turnout_twin.ingest.passage import peak_to_trough
+    from turnout_twin.ingest import sensors
+    from turnout_twin.ingest.passage import PassageParams, peak_to_trough
     from turnout_twin.vti import simulate_passage
     from turnout_twin.vti.train import BogieResponse, train_motion
 
@@ -367,10 +371,20 @@ def dynamic_log_ratio(turnout_ext: Turnout, tm, m: Measurements, log_k: np.ndarr
     for a0 in first:
         groups += [(int(a0), int(a0) + 1), (int(a0) + 2, int(a0) + 3)]
     dyn = {}
+    # the measured deflections come through the sensor chain's drift high-pass, which takes a
+    # share of a slow train's basin (1.6 % of the peak-to-trough of 25 m coaches at 60 km/h
+    # with the 0.5 Hz corner, measured on the independent campaigns): the model's motion goes
+    # through the same filter, between quiet margins as a recording window has them
+    pp = PassageParams()
+    pad = int(s.measurement_margin_s * fs)
+    hp_hz = pp.highpass_hz if s.measurement_highpass_hz is None else s.measurement_highpass_hz
+    filtered = sensors.highpass(np.pad(motion, ((0, 0), (pad, pad))), fs, highpass_hz=hp_hz,
+                                highpass_order=pp.highpass_order)[:, pad:pad + motion.shape[1]] \
+        if hp_hz > 0 else motion
     for k, e in enumerate(ends):
         xb = tm.bearer_x[e // 2]
         idx = np.round(((xb - x0) + off) / v * fs).astype(int)
-        dyn[e], _ = peak_to_trough(motion[k], idx, groups, fs, v, 0.0)
+        dyn[e], _ = peak_to_trough(filtered[k], idx, groups, fs, v, 0.0)
     ln_qs, _, _ = predict(m, tm, log_k.ravel(), gap, with_jacobian=False)
     out = np.zeros(len(m.ends))
     for i, (e, g) in enumerate(zip(m.ends, m.groups)):
@@ -518,19 +532,24 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
     gap_fit_sd = np.zeros_like(fit.gap_m)
     evidence = []
     k_now = np.exp(lk.reshape(-1, 2))
-    for e in np.flatnonzero(cand.ravel()):
+    # a partial void (free play closed by the heavier axles) reads only moderately soft: every
+    # end clearly below its neighbours is tested, the softest first
+    tested = soft_end_flags(k_now, observed, s.void_test_ratio, s.void_neighbours) | cand
+    for e in np.flatnonzero(tested.ravel()):
         nb = _neighbours(observed, int(e), s.void_neighbours)
         ratio = float(k_now.ravel()[e] / np.median(k_now.ravel()[nb])) if nb else float("nan")
         ev = VoidEvidence(int(e), ratio, load_exponent=_load_exponent(sets, corr, int(e), s.void_load_ratio))
         nb_exp = [x for x in (_load_exponent(sets, corr, j, s.void_load_ratio) for j in nb) if x is not None]
         ev.neighbour_load_exponent = float(np.median(nb_exp)) if nb_exp else None
         evidence.append(ev)
+    evidence.sort(key=lambda ev: ev.stiffness_ratio)
+    evidence = evidence[:s.max_void_tests]
     if evidence and s.fit_void_gaps and quasi_static_ok:
         # each candidate's gap is freed on its own, so the evidence for one end is not
         # borrowed from another; its equivalent stiffness stays the gap-free fit's (the
         # stiffness a uniform model needs there, as seed 004's Table 3 reports bearer 3)
         say(f"soft ends {[name(ev.end) for ev in evidence]}: testing for free play (void)")
-        for ev in evidence[:s.max_void_tests]:
+        for ev in evidence:
             try:
                 # started at (almost) no gap: the gap-free optimum, so the nested fit can only do better
                 x_start = np.concatenate([lk, [2.0 * s.min_void_gap_m]])
@@ -554,21 +573,23 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
                          f"{s.hanging_below_kn_per_mm:g} kN/mm of any ballast): hanging, its gap at least the "
                          "deflection it sees" + (f"; {ev.reason}" if ev.reason else ""))
             continue
-        if ev.delta_chi2 is not None:
-            sig_gap = ev.gap_m > max(s.void_gap_sigmas * ev.gap_std_m, s.min_evident_gap_m)
-            better = ev.delta_chi2 > s.void_evidence_chi2
-            load = ev.load_exponent is not None and ev.neighbour_load_exponent is not None and \
-                ev.load_exponent < ev.neighbour_load_exponent - s.void_load_exponent_drop
-            if (better and sig_gap) or (load and sig_gap):
-                ev.verdict = "void"
-                ev.reason = (f"free play {ev.gap_m * 1e3:.2f} +- {ev.gap_std_m * 1e3:.2f} mm explains the data "
-                             f"better (chi2 lower by {ev.delta_chi2:.1f})"
-                             + (f"; load exponent {ev.load_exponent:.2f} vs neighbours "
-                                f"{ev.neighbour_load_exponent:.2f}" if load else ""))
-            else:
-                ev.reason = (f"soft ({ev.stiffness_ratio:.2f} x neighbours) but no free-play signature: gap "
-                             f"{ev.gap_m * 1e3:.2f} +- {ev.gap_std_m * 1e3:.2f} mm, chi2 lower by "
-                             f"{ev.delta_chi2:.1f} (void needs > {s.void_evidence_chi2:g})")
+        # free play makes an end's deflection grow less than in proportion to the axle load
+        # (d = g-part + F/k): seen directly in the measured groups of different vehicles
+        load = ev.load_exponent is not None and ev.neighbour_load_exponent is not None and \
+            ev.load_exponent < ev.neighbour_load_exponent - s.void_load_exponent_drop
+        gap_text = "no gap fit" if ev.delta_chi2 is None else (
+            f"gap fit {ev.gap_m * 1e3:.2f} +- {ev.gap_std_m * 1e3:.2f} mm, chi2 lower by {ev.delta_chi2:.1f}")
+        load_text = "one axle load only" if ev.load_exponent is None or ev.neighbour_load_exponent is None else (
+            f"deflection ~ load^{ev.load_exponent:.2f}, neighbours ^{ev.neighbour_load_exponent:.2f}")
+        better = ev.delta_chi2 is not None and ev.delta_chi2 > s.void_evidence_chi2 and \
+            ev.gap_m > max(s.void_gap_sigmas * ev.gap_std_m, s.min_evident_gap_m)
+        if load or better:
+            ev.verdict = "void"
+            ev.reason = f"free play: {load_text}; {gap_text}"
+        else:
+            ev.reason = (f"soft ({ev.stiffness_ratio:.2f} x neighbours), no free-play signature: {load_text}; "
+                         f"{gap_text} (a void needs a load exponent {s.void_load_exponent_drop:g} below the "
+                         f"neighbours' or chi2 lower by > {s.void_evidence_chi2:g} with a clear gap)")
     voids = np.zeros(cand.shape, bool)
     for ev in evidence:
         if ev.verdict == "void":

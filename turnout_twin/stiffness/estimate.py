@@ -153,10 +153,13 @@ class StiffnessEstimate:
                 "calibration_wall_time_s": float(self.calibration.wall_time_s), "wall_time_s": float(self.wall_time_s)}
 
 
-def void_flags(cal: CalibrationResult, tracker: StiffnessTracker) -> np.ndarray:
+def void_flags(cal: CalibrationResult, tracker: StiffnessTracker,
+               hanging_below_n_per_m: float = CalibrationSettings().hanging_below_kn_per_mm * 1e6) -> np.ndarray:
     """(n, 2) void suspected: the calibration found free play there (VoidEvidence), or a tracked
-    end has since fallen (change flag) to far below its neighbours: a bearer starting to hang."""
-    return cal.void_candidates | (tracker.void_flags() & tracker.change_flags())
+    end has since fallen (change flag) to far below its neighbours and to what no ballast is:
+    a bearer that has started to hang."""
+    fell = tracker.void_flags() & tracker.change_flags() & (tracker.stiffness_n_per_m < hanging_below_n_per_m)
+    return cal.void_candidates | fell
 
 
 def soft_flags(cal: CalibrationResult, tracker: StiffnessTracker) -> np.ndarray:
