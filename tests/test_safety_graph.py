@@ -51,8 +51,8 @@ def params(tmp_path_factory):
     return p
 
 
-def start_replay(bag, out, params, stderr_path) -> subprocess.Popen:
-    return subprocess.Popen(CLI + ["replay", str(bag), "--out", str(out), "--params", str(params), "--json"],
+def start_replay(bag, out, params, stderr_path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(CLI + ["replay", str(bag), "--out", str(out), "--params", str(params), "--json", *extra],
                             stdout=subprocess.PIPE, stderr=open(stderr_path, "w"), text=True)  # noqa: SIM115
 
 
@@ -140,14 +140,15 @@ def _mount_tmpfs(path: Path, size: str) -> bool:
     return r.returncode == 0
 
 
-def test_a_full_disk_ends_the_replay_within_seconds_naming_the_cause(bag, params, tmp_path):
+@pytest.mark.parametrize("composed", [False, True], ids=["processes", "composed"])
+def test_a_full_disk_ends_the_replay_within_seconds_naming_the_cause(bag, params, tmp_path, composed):
     disk = tmp_path / "disk"
     if os.geteuid() != 0 or not _mount_tmpfs(disk, "400k"):
         pytest.skip("needs root to mount a small tmpfs")
     try:
         err = tmp_path / "stderr"
         t0 = time.monotonic()
-        p = start_replay(bag, disk / "out", params, err)
+        p = start_replay(bag, disk / "out", params, err, *(["--composed"] if composed else []))
         try:
             p.communicate(timeout=300)
         finally:
@@ -159,7 +160,12 @@ def test_a_full_disk_ends_the_replay_within_seconds_naming_the_cause(bag, params
         assert p.returncode == 1
         assert len(lines) == 1 and "error:" in lines[0], err.read_text()
         assert "no space left" in lines[0].lower() or "No space left" in lines[0], lines[0]
-        assert "node " in lines[0] or "Errno 28" in lines[0], lines[0]
+        # which writer meets the full disk first (the stiffness worker's or the forecast node's state
+        # file) depends on the timing; either way the line names the node and the cause
+        import re
+        assert (re.search(r"node (stiffness|forecast) exited with code [34] \(log: .*\): (its worker thread died"
+                          r"|it failed): ", lines[0])
+                if not composed else "the composed graph stopped: OSError: [Errno 28]" in lines[0]), lines[0]
         text = err.read_text()
         # noticed at the first write that fails, not after a stall timeout (120 s) or never
         assert "Traceback" not in text and "stalled" not in text and "still busy" not in text, text

@@ -124,6 +124,7 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
     graph = None
     stop_composed = threading.Event()
     composed_thread = None
+    composed_failure: list[str] = []
     # a DDS domain of its own for the whole run: two replays at once never meet (each would take
     # the other's nodes for its own); the nodes inherit the lock, so it is free only once all are gone
     claim = claim_domain()
@@ -133,7 +134,8 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
     try:
         if composed:
             composed_thread = threading.Thread(target=run_composed, args=(spec,),
-                                               kwargs={"stop": stop_composed, "domain_id": claim.domain_id},
+                                               kwargs={"stop": stop_composed, "domain_id": claim.domain_id,
+                                                       "failure": composed_failure},
                                                name="composed-graph", daemon=True)
             composed_thread.start()
         else:
@@ -153,7 +155,7 @@ def replay_bag(bag: str, out_dir: str | Path, *, turnout: str | None = None, par
         else:
             def composed_alive() -> None:
                 if not composed_thread.is_alive():
-                    raise GraphError("the composed graph stopped (a node failed: see the messages above)")
+                    raise GraphError(f"the composed graph stopped: {composed_failure[0] if composed_failure else 'a node failed'}")
             node.create_timer(0.5, composed_alive)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)

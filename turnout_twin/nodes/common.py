@@ -295,7 +295,13 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     finally:
         # a second Ctrl-C (or the launcher's repeat) must not interrupt the clean-up half-way
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        failed_stop = None
         if node is not None:
-            node.destroy_node()
+            try:
+                node.destroy_node()
+            except Exception as exc:  # noqa: BLE001 - e.g. the rerun node cannot flush to a full disk
+                failed_stop = f"error: on stop: {type(exc).__name__}: {exc}".splitlines()[0][:300]
+                _print_safely(failed_stop)
         rclpy.try_shutdown()
-    return 0
+    return EXIT_FAILED if failed_stop else 0

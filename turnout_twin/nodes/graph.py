@@ -281,7 +281,8 @@ def run_processes(spec: GraphSpec) -> int:
     return code
 
 
-def run_composed(spec: GraphSpec, *, stop: threading.Event | None = None, domain_id: int | None = None) -> int:
+def run_composed(spec: GraphSpec, *, stop: threading.Event | None = None, domain_id: int | None = None,
+                 failure: list[str] | None = None) -> int:
     """All nodes of `spec` in this process, one multi-threaded executor, until SIGINT/SIGTERM or `stop`."""
     import importlib
 
@@ -315,17 +316,37 @@ def run_composed(spec: GraphSpec, *, stop: threading.Event | None = None, domain
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr, flush=True)
+        _report(failure, f"{exc}")
         code = 2
+    except Exception as exc:  # noqa: BLE001 - a callback failed (a full disk...): one line, the graph stops
+        _report(failure, f"{type(exc).__name__}: {exc}")
+        code = 4
     finally:
         for n in nodes:
-            n.destroy_node()
+            name = n.get_name()
+            try:
+                n.destroy_node()
+            except Exception as exc:  # noqa: BLE001 - e.g. the rerun node cannot flush to a full disk
+                _report(failure if code == 0 else None, f"{name}: on stop: {type(exc).__name__}: {exc}")
         rclpy.try_shutdown(context=context)
         if claim is not None:
             claim.release()
-    if code == 0 and any(getattr(n, "worker_failure", None) for n in nodes):
+    dead = [n.worker_failure for n in nodes if getattr(n, "worker_failure", None)]
+    if code == 0 and dead:
         code = 3  # a worker thread died: the graph stopped (TwinNode.start_worker)
+        if failure is not None:
+            failure.append(dead[0])
     return code
+
+
+def _report(failure: list[str] | None, text: str) -> None:
+    line = text.splitlines()[0][:300] if text else "failed"
+    if failure is not None:
+        failure.append(line)
+    try:
+        print(f"error: {line}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 __all__ = ["DEFAULT_NODES", "GraphError", "GraphProcesses", "GraphSpec", "NODE_MODULES", "params_file",
