@@ -129,3 +129,37 @@ def test_an_ingest_killed_mid_train_reads_the_gap_from_the_recording(ros_context
     assert sum(bag_summary(b)["topics"]["/turnout/geophone/raw"]["count"] for b in bags) == len(blocks)
     log = (tmp_path / "logs" / "ingest.log").read_text()
     assert f"read {restart_at} geophone/raw block(s) from the recording" in log, log
+
+
+def test_the_recorder_rotates_its_bags_and_keeps_the_header_time(ros_context, executor, tmp_path):
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from turnout_twin.bags import bag_summary, read_bag, stamp_ns
+    from turnout_twin.config import load_turnout
+    from turnout_twin.nodes.common import QOS_SENSOR_REPLAY
+    from turnout_twin.nodes.recorder_node import RecorderNode, header_stamp_ns, recording_bags
+    from turnout_twin_msgs.msg import SensorBlock
+
+    t = load_turnout("uk_56e1_1in13_usp")
+    node = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter("recording_dir", value=str(tmp_path / "rec")), Parameter("rotate_s", value=2.0),
+        Parameter("sensor_qos", value="replay")])
+    probe = Node("probe", namespace="/turnout", context=ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    pub = probe.create_publisher(SensorBlock, "geophone/raw", QOS_SENSOR_REPLAY)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 10)
+    blocks = _geophone_blocks(np.zeros((len(t.channels), int(7 * FS))), t, 1_750_000_000 * 10**9, int(0.5 * FS))
+    for b in blocks:
+        pub.publish(b)
+    assert spin_until(executor, lambda: sum(v for k, v in node.counters.items() if k.startswith("recorded_"))
+                      == len(blocks), 30)
+    node.destroy_node()
+    bags = recording_bags(tmp_path / "rec")
+    assert len(bags) == 4  # 7 s of blocks (13 of 0.5 s), a new bag every 2 s
+    stamps = [m.stamp_ns for b in bags for m in read_bag(b)]
+    assert stamps == [stamp_ns(b.header.stamp) for b in blocks]  # each block once, at its header stamp
+    assert all(bag_summary(b)["damage"] == [] for b in bags)      # closed bags, complete
+    assert header_stamp_ns(b"\x00\x01\x00\x00" + (5).to_bytes(4, "little") + (7).to_bytes(4, "little")) == 5 * 10**9 + 7
+    assert header_stamp_ns(b"garbage") is None

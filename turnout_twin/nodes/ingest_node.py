@@ -118,14 +118,21 @@ class IngestNode(TwinNode):
         from the data) and are skipped downstream; the train that was open is analysed whole.
         """
         from turnout_twin.bags import BagError, read_bag
-        from turnout_twin.nodes.recorder_node import recording_bags
+        from turnout_twin.nodes.recorder_node import BAG_PREFIX, recording_bags
 
         topic = self.topic_of[kind]
         lo = first_ns - self.catch_up_ns
-        # the recording's time is its receive time, a little after the header stamp: a margin
+        # the recorder stores each block at its header stamp (its node time only for bytes it could
+        # not read a stamp from): a margin for those
         lo_log = lo - int(60e9)
         blocks = {}
-        for bag in recording_bags(self.recording_dir):
+        bags = recording_bags(self.recording_dir)
+        starts = [int(b.name[len(BAG_PREFIX):]) for b in bags]
+        for i, bag in enumerate(bags):
+            # a bag holds node times from its name's stamp to the next bag's: only those that can
+            # overlap the stretch are read (a recording of months is not scanned for seconds of it)
+            if (i + 1 < len(starts) and starts[i + 1] < lo_log) or starts[i] > first_ns + int(60e9):
+                continue
             try:
                 for m in read_bag(bag, names={topic}, on_error=lambda e: self.report_bad_input("recording", e)):
                     if m.stamp_ns < lo_log:

@@ -1,8 +1,9 @@
 """recorder node: the raw topics -> rotating MCAP bags (turnout_twin.bags), so nothing is lost live.
 
 Beside the live graph, it writes every geophone/accelerometer block and every profile scan as
-it arrives (the raw CDR bytes, unchanged) to `recording_dir/raw-<first stamp ns>/`, a rosbag2
-bag that any rosbag2 tool reads; a new bag is started every `rotate_s` of node time. Each
+it arrives (the raw CDR bytes, unchanged, at their header stamp) to `recording_dir/raw-<first
+stamp ns>/`, a rosbag2 bag that any rosbag2 tool reads (and `replay` replays); a new bag is started
+every `rotate_s` of recorded time. Each
 message is flushed to the file as it is written, so the open bag can be read while it grows:
 an ingest node that was down reads the stretch it missed from here when it restarts
 (ingest_node `recording_dir`), and the train open at its crash is analysed whole.
@@ -12,6 +13,7 @@ not is refused with one line.
 """
 from __future__ import annotations
 
+import struct
 import sys
 from pathlib import Path
 
@@ -29,6 +31,18 @@ RECORDING_KIND = "recording"
 BAG_PREFIX = "raw-"
 
 
+def header_stamp_ns(raw: bytes) -> int | None:
+    """The header stamp of a serialized SensorBlock / ProfileScan (both start with std_msgs/Header):
+    CDR encapsulation (4 bytes: 00 01 little endian, 00 00 big), then int32 sec and uint32 nanosec.
+    None if the bytes are not that (the node clock is used then)."""
+    if len(raw) < 12 or raw[0] != 0 or raw[1] not in (0, 1):
+        return None
+    sec, nsec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+    if sec < 0 or nsec >= 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nsec
+
+
 def recording_bags(folder: str | Path) -> list[Path]:
     """The bags of a recording folder, oldest first (their names carry the first stamp)."""
     p = Path(folder)
@@ -42,7 +56,7 @@ class RecorderNode(TwinNode):
     def __init__(self, **kwargs) -> None:
         super().__init__("recorder", **kwargs)
         folder = self.param("recording_dir", "", "folder of the rotating raw recording (empty: record nothing)")
-        self.rotate_ns = int(self.param("rotate_s", 3600.0, "start a new bag after this much node time, s",
+        self.rotate_ns = int(self.param("rotate_s", 3600.0, "start a new bag after this much recorded time, s",
                                         min_value=1.0, max_value=7 * 86400.0) * 1e9)
         qos = sensor_qos(self.param("sensor_qos", "live", "raw topic QoS: live (best effort) or replay (reliable)",
                                     choices=("live", "replay")))
@@ -59,14 +73,19 @@ class RecorderNode(TwinNode):
         self.set_status(DiagnosticStatus.OK, f"recording to {self.folder}" if self.folder else "not recording")
 
     def on_raw(self, topic: str, raw: bytes) -> None:
+        """Recorded at its header stamp (the acquisition time, as the twin's own bags and `replay`
+        keep time), so a restarted ingest finds a stretch by the stamps of the blocks it holds."""
         self.flow_received(topic)
-        now = self.get_clock().now().nanoseconds
+        stamp = header_stamp_ns(raw)
+        if stamp is None:
+            self.count("recorded_at_node_time")
+            stamp = self.get_clock().now().nanoseconds
         try:
             if self.folder is not None:
-                self._write(topic, raw, now)
+                self._write(topic, raw, stamp)
                 self.count(f"recorded_{topic.replace('/', '_')}")
         finally:
-            self.flow_done(topic, now)
+            self.flow_done(topic, stamp)
 
     def _write(self, topic: str, raw: bytes, now_ns: int) -> None:
         if self.writer is not None and now_ns - self.bag_start_ns >= self.rotate_ns:
