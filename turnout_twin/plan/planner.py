@@ -120,7 +120,6 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
     tamped_at = np.full((n, 2), -np.inf)
     last = {iv.kind: -np.inf for iv in regime.interventions}
     due = {iv.kind: iv.interval_years * mgt_per_year for iv in regime.interventions if iv.interval_years}
-    renewed_mgt = 0.0
     ageing = regime.pad_stiffening_per_mgt > 0
     next_age = regime.ageing_step_mgt if ageing else np.inf
     valid = _validity(limits, rep)
@@ -138,21 +137,29 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
         young = np.isfinite(since) & (since < 4.0 * decay_axles)
         return f, (decay_axles / 4.0 if young.any() else None)
 
-    def stop(st, q_max_n, run):
-        why = valid(st, q_max_n)
-        if why:
-            return "validity: " + why
-        meas = None
+    def triggered(st, q_max_n) -> list[tuple[str, str]]:
+        """(kind, limit name) of every limit-triggered intervention whose trigger is met."""
+        out, meas = [], None
         for iv in regime.interventions:
             if not iv.limits or st.mgt - last[iv.kind] < regime.min_interval_mgt:
                 continue
             if meas is None:
                 meas = state_measures(st.settlement_m[rep], x_rep, st.crossing_change_m, q_max_n, None, limits)
+                reason_holder["meas"] = meas
             for name in iv.limits:
                 lim = limit_objs[name]
                 if np.max(meas[lim.quantity]) >= lim.value:
-                    reason_holder["meas"] = meas
-                    return f"limit:{iv.kind}:{name}"
+                    out.append((iv.kind, name))
+                    break
+        return out
+
+    def stop(st, q_max_n, run):
+        why = valid(st, q_max_n)
+        if why:
+            return "validity: " + why
+        hits = triggered(st, q_max_n)
+        if hits:
+            return f"limit:{hits[0][0]}:{hits[0][1]}"
         # fixed intervals and the ageing update after the limits: a limit reached on the same step wins
         for kind, m in due.items():
             if st.mgt >= m - 1e-9:
@@ -163,40 +170,19 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
 
     validity = None
     stops = 0
-    while state.mgt < horizon - 1e-9 and stops < 10_000:
-        marks = tuple(sorted(m for m in list(due.values()) + [next_age] if state.mgt + 1e-9 < m < horizon))
-        res = forecast(turnout, traffic, horizon, state=state, params=params, samples=1, progress=False,
-                       dip_groups=settings.dip_groups, checkpoints_mgt=marks, stop=stop, rate_factor=rate_factor,
-                       structural=settings.structural and nominal)
-        segments.append(res)
-        state = res.final_state.copy()
-        why = res.stopped
-        if not why:
-            break
-        stops += 1
-        if why.startswith("validity"):
-            validity = (float(state.mgt), why[len("validity: "):])
-            break
-        if why == "ageing":
-            factor = min(regime.pad_max_factor, 1.0 + regime.pad_stiffening_per_mgt * (state.mgt - renewed_mgt))
-            state.trackbed_stiffness_n_per_m = k0 * factor
-            next_age = state.mgt + regime.ageing_step_mgt
-            continue
-        if why.startswith("due:"):
-            kind, trigger = why[4:], "interval"
-            iv = regime.get(kind)
-            due[kind] = state.mgt + iv.interval_years * mgt_per_year
-        else:
-            _, kind, trigger = why.split(":", 2)
-            iv = regime.get(kind)
-        before = _summary(state, rep, x_rep, limits, float(res.peak_contact_force_max_n[-1]))
+    box = {"state": state, "renewed": 0.0}
+
+    def apply(kind: str, trigger: str, q_max_n: float) -> None:
+        st = box["state"]
+        iv = regime.get(kind)
+        before = _summary(st, rep, x_rep, limits, q_max_n)
         where: list[str] = []
+        treated = None
         if kind == "tamping":
             if trigger == "interval":
                 idx = rep
             else:
-                meas = reason_holder.get("meas") or state_measures(state.settlement_m[rep], x_rep,
-                                                                    state.crossing_change_m, 0.0, None, limits)
+                meas = state_measures(st.settlement_m[rep], x_rep, st.crossing_change_m, 0.0, None, limits)
                 over = np.zeros(rep.size, bool)
                 for name in iv.limits:
                     lim = limits.get(name)
@@ -205,28 +191,59 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
                 if not over.any():
                     over[:] = True
                 xo = x_rep[over]
-                near = (x_rep[:, None] >= xo.min() - iv.extent_m - 1e-9) & (x_rep[:, None] <= xo.max() + iv.extent_m + 1e-9)
-                idx = rep[near[:, 0]]
-            state.settlement_m[idx] *= (1.0 - iv.restored_fraction)
-            tamped_at[idx] = state.axles
+                idx = rep[(x_rep >= xo.min() - iv.extent_m - 1e-9) & (x_rep <= xo.max() + iv.extent_m + 1e-9)]
+            st.settlement_m[idx] *= (1.0 - iv.restored_fraction)
+            tamped_at[idx] = st.axles
             ids = [turnout.bearer_ids[i] for i in idx]
             where = [ids[0], ids[-1]] if len(ids) > 1 else ids
+            treated = len(ids)
         elif kind == "crossing_repair":
-            state.crossing_change_m = 0.0
-            state.crossing_axles = 0.0
-            state.crossing_dip_increase_m = 0.0
+            st.crossing_change_m = 0.0
+            st.crossing_axles = 0.0
+            st.crossing_dip_increase_m = 0.0
             where = ["crossing"]
         elif kind == "pad_renewal":
-            state.trackbed_stiffness_n_per_m = k0.copy()
-            renewed_mgt = state.mgt
+            st.trackbed_stiffness_n_per_m = k0.copy()
+            box["renewed"] = st.mgt
             where = ["all bearers"]
-        last[kind] = state.mgt
-        ev = {"kind": kind, "where": where, "mgt": round(float(state.mgt), 4), "trigger": trigger}
+        last[kind] = st.mgt
+        ev = {"kind": kind, "where": where, "mgt": round(float(st.mgt), 4), "trigger": trigger}
         if nominal:
-            ev["bearers_treated"] = len(idx) if kind == "tamping" else None
+            ev["bearers_treated"] = treated
             ev["state_before"] = before
-            ev["state_after"] = _summary(state, rep, x_rep, limits)
+            ev["state_after"] = _summary(st, rep, x_rep, limits)
         events.append(ev)
+
+    while box["state"].mgt < horizon - 1e-9 and stops < 10_000:
+        state = box["state"]
+        marks = tuple(sorted(m for m in list(due.values()) + [next_age] if state.mgt + 1e-9 < m < horizon))
+        res = forecast(turnout, traffic, horizon, state=state, params=params, samples=1, progress=False,
+                       dip_groups=settings.dip_groups, checkpoints_mgt=marks, stop=stop, rate_factor=rate_factor,
+                       structural=settings.structural and nominal)
+        segments.append(res)
+        state = box["state"] = res.final_state.copy()
+        why = res.stopped
+        if not why:
+            break
+        stops += 1
+        if why.startswith("validity"):
+            validity = (float(state.mgt), why[len("validity: "):])
+            break
+        if why == "ageing":
+            factor = min(regime.pad_max_factor, 1.0 + regime.pad_stiffening_per_mgt * (state.mgt - box["renewed"]))
+            state.trackbed_stiffness_n_per_m = k0 * factor
+            next_age = state.mgt + regime.ageing_step_mgt
+            continue
+        q = float(res.peak_contact_force_max_n[-1])
+        if why.startswith("due:"):
+            kind = why[4:]
+            due[kind] = state.mgt + regime.get(kind).interval_years * mgt_per_year
+            todo = [(kind, "interval")]
+        else:
+            # every intervention whose limit is reached at this state, not only the first
+            todo = triggered(state, q)
+        for kind, trigger in todo:
+            apply(kind, trigger, q)
     return _RegimeRun(events, segments, validity, stops)
 
 
@@ -322,7 +339,8 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
         row = dict(ev)
         row.update(date=dates(ev["mgt"]), date_p05=None if pct["p05"] is None else dates(pct["p05"]),
                    date_p95=None if pct["p95"] is None else dates(pct["p95"]),
-                   mgt_p05=pct["p05"], mgt_p95=pct["p95"])
+                   date_p50=None if pct["p50"] is None else dates(pct["p50"]),
+                   mgt_p05=pct["p05"], mgt_p50=pct["p50"], mgt_p95=pct["p95"])
         interventions.append(row)
     counts = {kind: sum(1 for e in nom.events if e["kind"] == kind) for kind in ("tamping", "crossing_repair",
                                                                                   "pad_renewal")}
