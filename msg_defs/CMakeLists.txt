@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CrossingGeometry.msg"
   "msg/Forecast.msg"
   "msg/Progress.msg"
+  "msg/Plan.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -25,3 +25,9 @@ float32[] settlement_p95_m
 
 uint32 samples                         # Monte-Carlo samples behind the bands (1: no bands)
 float64 wall_time_s
+
+# structural loads per step (seed 003 Table 1; empty when the forecast did not compute them)
+float64[] max_rail_moment_nm           # length S: largest rail bending moment on the panel
+float64[] crossing_moment_nm           # length S: rail bending moment at the crossing transition (peak Q there)
+float32[] bearer_moment_nm             # B x S, bearer-major: bearer bending moment, max of its two rail seats
+float32[] ballast_pressure_pa          # B x S, bearer-major: sleeper-ballast pressure, max of both ends and the mix
