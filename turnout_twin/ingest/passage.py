@@ -61,6 +61,8 @@ class PassageParams:
                                           # at most 0.17 m (VTI campaigns); adjacent bearers are >= 0.6 m apart
     min_acceleration_m_per_s2: float = 0.05  # below this the train is taken at constant speed (a service
                                              # brake is ~0.5-1 m/s^2; speed estimates scatter ~0.01 m/s^2)
+    max_acceleration_m_per_s2: float = 1.5   # an emergency brake: a larger estimate is a bad estimate
+    min_acceleration_span_s: float = 2.0     # front and rear of the train this far apart in time at least
     min_polarity_ratio: float = 0.45      # under a train a bearer deflects down: the downward excursion is
                                           # the larger one (max / (max - min) of the deflection, channel mean
                                           # 0.53 at 2 m/s to 0.74 at 40 m/s on BOEF trains, 0.60-0.64 on the VTI
@@ -285,33 +287,35 @@ def estimate_speed(lags: np.ndarray, x_m: np.ndarray) -> tuple[float, float]:
     return v, float(np.sqrt(max(cov[0, 0], 0.0)))
 
 
-def estimate_acceleration(defl: np.ndarray, x_m: np.ndarray, fs: float
+def estimate_acceleration(defl: np.ndarray, x_m: np.ndarray, fs: float, lowpass_hz: float
                           ) -> tuple[float, float, float, float, float]:
-    """(speed when the train's front crosses the array, speed when its rear does, the times of
-    both, s from the window start, the standard deviation of the speed difference) from when
-    each channel has seen 10 % and 90 % of its motion.
+    """(speed while the front half of the train crosses the array, while the rear half does, the
+    times of both, s from the window start, the standard deviation of the speed difference).
 
-    The cumulative energy of a channel's deflection reaches a given fraction when the same
-    part of the train is over it, whatever its polarity: x against that time is the
-    trajectory of that part of the train. Both are signed (+ towards increasing x).
+    The window is cut where the channels have seen 30 % and 70 % of their motion; the time
+    shifts between channels in the first and the last part (channel_lags, the axle pattern's
+    correlation) give each part's speed, each anchored by one end of the train (the repeated
+    coaches alone would make the correlation ambiguous by a coach length).
     """
     e = np.cumsum(np.nan_to_num(defl) ** 2, axis=1)
     e = e / np.maximum(e[:, -1:], 1e-300)
     t = np.arange(defl.shape[1]) / fs
+    # the first and the last quarter of the motion: short enough that the speed changes little
+    # within each (a braking train's lags would smear a half), each holding one end of the train
+    cut_front = int(np.median([np.interp(0.3, row, t) for row in e]) * fs)
+    cut_rear = int(np.median([np.interp(0.7, row, t) for row in e]) * fs)
+    ref = int(np.argsort(x_m)[len(x_m) // 2])
     out = []
-    for frac in (0.1, 0.9):
-        tc = np.array([np.interp(frac, row, t) for row in e])
-        if np.ptp(tc) <= 0:
-            raise PassageError("train speed: every channel saw the train at the same time")
-        # time against position: the slope is 1 / v, its scatter the timing error of each channel
-        if tc.size > 2:
-            (slope, _), cov = np.polyfit(x_m, tc, 1, cov=True)
-            rel = float(np.sqrt(max(cov[0, 0], 0.0)) / abs(slope)) if slope else np.inf
-        else:
-            slope, rel = np.polyfit(x_m, tc, 1)[0], np.inf
-        out.append((1.0 / slope if slope else np.inf, float(np.mean(tc)), rel))
-    (v_front, t_front, r_front), (v_rear, t_rear, r_rear) = out
-    return v_front, v_rear, t_front, t_rear, float(np.hypot(r_front * v_front, r_rear * v_rear))
+    for lo, hi in ((0, cut_front), (cut_rear, defl.shape[1])):
+        seg = defl[:, lo:hi]
+        if seg.shape[1] < int(fs):
+            raise PassageError("train speed: the passage is too short to split")
+        lags = channel_lags(seg, x_m, fs, ref, lowpass_hz)
+        v, v_std = estimate_speed(lags, x_m)
+        w = np.nan_to_num(seg[ref]) ** 2
+        out.append((v, float(lo / fs + np.sum(w * t[:hi - lo]) / max(np.sum(w), 1e-300)), v_std))
+    (v_front, t_front, s_front), (v_rear, t_rear, s_rear) = out
+    return v_front, v_rear, t_front, t_rear, float(np.hypot(s_front, s_rear))
 
 
 def constant_speed_clock(n: int, fs: float, v_front: float, v_rear: float, t_front: float, t_rear: float
@@ -434,10 +438,12 @@ def analyse_passage(window: PassageWindow, channels: Mapping[str, SensorChannel]
     clock_s = None
     x_good = x_all[good]
     if np.ptp(x_good) > 0:
-        v_f, v_r, t_f, t_r, dv_std = estimate_acceleration(defl[good], x_good, fs)
+        v_f, v_r, t_f, t_r, dv_std = estimate_acceleration(defl[good], x_good, fs, p.lag_lowpass_hz)
         dt_fr = max(t_r - t_f, 1e-9)
         accel = (abs(v_r) - abs(v_f)) / dt_fr
-        if abs(accel) > max(p.min_acceleration_m_per_s2, 3.0 * dv_std / dt_fr) and np.sign(v_f) == np.sign(v_r) \
+        # only a clear, physically possible change of speed over a train long enough to show it
+        if max(p.min_acceleration_m_per_s2, 3.0 * dv_std / dt_fr) < abs(accel) <= p.max_acceleration_m_per_s2 \
+                and dt_fr >= p.min_acceleration_span_s and np.sign(v_f) == np.sign(v_r) \
                 and MIN_SPEED_M_PER_S <= min(abs(v_f), abs(v_r)) <= MAX_SPEED_M_PER_S:
             clock_s, _ = constant_speed_clock(defl.shape[1], fs, v_f, v_r, t_f, t_r)
             t_orig = np.arange(defl.shape[1]) / fs
