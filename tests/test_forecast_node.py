@@ -50,3 +50,35 @@ def test_stiffness_estimate_drives_a_forecast(ros_context, executor):
     final_soft = np.asarray(soft.settlement_m).reshape(B, S)[:, -1]   # bearer-major: b * steps + s
     final_base = np.asarray(base.settlement_m).reshape(len(base.bearer_ids), base.steps)[:, -1]
     assert final_base.max() > final_soft.max()
+
+
+def test_forecast_node_publishes_the_plan_and_structural_loads(ros_context, executor):
+    """After a forecast the node publishes the maintenance plan (next intervention with its band) on
+    'plan', and the Forecast carries the structural loads per step."""
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from turnout_twin.nodes.common import QOS_STATE
+    from turnout_twin.nodes.forecast_node import ForecastNode
+    from turnout_twin_msgs.msg import Forecast, Plan
+
+    node = ForecastNode(context=ros_context, parameter_overrides=[
+        Parameter("turnout", value="at_60e1_500_1in12"), Parameter("traffic", value="er20_vienna"),
+        Parameter("horizon_mgt", value=1.0), Parameter("plan_years", value=1.2)])
+    probe = Node("probe_plan", namespace="/turnout", context=ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    plans: list[Plan] = []
+    fcs: list[Forecast] = []
+    probe.create_subscription(Plan, "plan", plans.append, QOS_STATE)
+    probe.create_subscription(Forecast, "forecast", fcs.append, QOS_STATE)
+    assert spin_until(executor, lambda: bool(plans) and bool(fcs), 150), node.counters
+    p, f = plans[0], fcs[0]
+    assert p.turnout_id == "at_60e1_500_1in12" and p.regime == "condition_based" and p.start_mgt == 0.0
+    # er20_vienna: 24.8 MGT a year; the crossing reaches its alert limit (1.5 mm) after about 23 MGT
+    assert p.next_kind == "crossing_repair" and list(p.next_where) == ["crossing"]
+    assert 15.0 < p.next_mgt < p.horizon_mgt and p.next_date > p.start_date
+    i = list(p.limit_names).index("crossing_geometry_change_al")
+    assert p.limit_values[i] == 1.5 and p.limit_units[i] == "mm"
+    assert p.limit_reached_mgt_p50[i] == pytest.approx(p.next_mgt, rel=0.15)
+    assert len(f.max_rail_moment_nm) == f.steps and len(f.ballast_pressure_pa) == f.steps * len(f.bearer_ids)
+    assert min(f.max_rail_moment_nm) > 0 and f.crossing_moment_nm[-1] >= f.crossing_moment_nm[0]

@@ -14,6 +14,7 @@ PASSAGES = "passages"
 STIFFNESS = "stiffness"
 CROSSING_GEOMETRY = "crossing/geometry"
 FORECAST = "forecast"
+PLAN = "plan"                  # turnout_twin_msgs/Plan from the forecast node (issue 17)
 PROGRESS = "progress"          # flow control / drain reports of every node (turnout-twin extension)
 REPLAY_FLUSH = "ingest/flush"  # std_srvs/Trigger: end of a replay, analyse any open train
 DIAGNOSTICS = "/diagnostics"
@@ -22,7 +23,7 @@ CLOCK = "/clock"
 MSG_PACKAGE = "turnout_twin_msgs"
 #: message types of the interface package, in msg_defs/msg/
 MESSAGE_NAMES = ("SensorBlock", "ProfileScan", "Passage", "StiffnessEstimate", "CrossingGeometry", "Forecast",
-                 "Progress")
+                 "Progress", "Plan")
 
 TOPIC_TYPES = {
     GEOPHONE_RAW: f"{MSG_PACKAGE}/msg/SensorBlock",
@@ -32,6 +33,7 @@ TOPIC_TYPES = {
     STIFFNESS: f"{MSG_PACKAGE}/msg/StiffnessEstimate",
     CROSSING_GEOMETRY: f"{MSG_PACKAGE}/msg/CrossingGeometry",
     FORECAST: f"{MSG_PACKAGE}/msg/Forecast",
+    PLAN: f"{MSG_PACKAGE}/msg/Plan",
     PROGRESS: f"{MSG_PACKAGE}/msg/Progress",
 }
 

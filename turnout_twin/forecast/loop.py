@@ -196,7 +196,16 @@ class ForecastResult:
             "settlement_m": flat(self.settlement_m), "settlement_p05_m": flat(self.settlement_p05_m),
             "settlement_p95_m": flat(self.settlement_p95_m),
             "samples": int(self.samples), "wall_time_s": float(self.wall_time_s),
+            **self._structural_fields(flat),
         }
+
+    def _structural_fields(self, flat) -> dict[str, Any]:
+        st = self.structural
+        if st is None:
+            return {}
+        return {"max_rail_moment_nm": st.rail_moment_nm.max(axis=(1, 2)).astype(float),
+                "crossing_moment_nm": st.crossing_moment_nm.astype(float),
+                "bearer_moment_nm": flat(st.bearer_moment_rail_seat_nm), "ballast_pressure_pa": flat(st.ballast_pressure_pa)}
 
     def to_json_dict(self) -> dict[str, Any]:
         """INTERFACES.md ``forecast --json`` keys plus bands and extras (mm, kN)."""

@@ -5,25 +5,31 @@ when the stiffness estimate has changed by more than `rerun_change` (relative, a
 observed bearer end) since the last run, when the crossing geometry arrives, or every
 `period_s`; callbacks only record the newest state. Published reliable + transient local.
 
+After each forecast the node runs the maintenance plan (turnout_twin.plan: the regime's
+interventions over `plan_years` from the current state, limits from config/limits) and
+publishes it on `plan` (turnout_twin_msgs/Plan: the next intervention with its band), also
+reliable + transient local; `plan_years` 0 turns it off.
+
 With `state_dir` set, the newest inputs (stiffness, its source and traffic, the crossing
 change) are saved atomically on every change (turnout_twin.persist); a restarted node
 starts from them instead of the config, so its first forecast already reflects the twin.
 """
 from __future__ import annotations
 
+import datetime as dt
 import sys
 import threading
 from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
-from turnout_twin_msgs.msg import CrossingGeometry, Forecast, StiffnessEstimate
+from turnout_twin_msgs.msg import CrossingGeometry, Forecast, Plan, StiffnessEstimate
 
 from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.config import SIDES, load_traffic, load_turnout
 from turnout_twin.forecast.loop import forecast
 from turnout_twin.forecast.state import initial_state
-from turnout_twin.interfaces import CROSSING_GEOMETRY, FORECAST, STIFFNESS
+from turnout_twin.interfaces import CROSSING_GEOMETRY, FORECAST, PLAN, STIFFNESS
 from turnout_twin.nodes.common import QOS_STATE, TwinNode, run_node
 from turnout_twin.persist import STATE_VERSION, StateError, atomic_write_json, move_aside, read_state
 
@@ -46,9 +52,22 @@ class ForecastNode(TwinNode):
                                              "forecast would only compete with the calibration)")
         run_on_start = self.param("run_on_start", True, "forecast from the config stiffness at start, before any "
                                                         "estimate arrives (a replay turns this off)")
+        self.plan_years = self.param("plan_years", 1.0, "horizon of the maintenance plan published on 'plan', years "
+                                     "(0: no plan)", min_value=0.0, max_value=50.0)
+        self.plan_samples = self.param("plan_samples", 1, "Monte-Carlo samples behind the plan's bands", min_value=1,
+                                       max_value=50)
+        self.plan_dip_groups = self.param("plan_dip_groups", 1, "the traffic's dips merged into this many groups in "
+                                          "the plan (speed)", min_value=1, max_value=100)
+        regime = self.param("regime", "condition_based", "maintenance regime of the plan (config/regimes)")
+        limits = self.param("limits", "default", "limits of the plan (config/limits)")
         state_dir = self.param("state_dir", "", "directory of the node's state file (empty: no persistence)")
         self.state_path = Path(state_dir) / f"forecast_{self.turnout.name}.json" if state_dir else None
         self.pub = self.create_publisher(Forecast, FORECAST, QOS_STATE)
+        self.plan_pub = self.create_publisher(Plan, PLAN, QOS_STATE)
+        # checked at start: a bad limits or regime file stops the node with one line, not every plan run
+        from turnout_twin.plan import line_speed_kmh, load_limits, load_regime
+        self.limits = load_limits(limits, speed_kmh=line_speed_kmh(self.traffic))
+        self.regime = load_regime(regime, known_limits=tuple(self.limits.names()))
         for topic in (STIFFNESS, CROSSING_GEOMETRY):
             self.flow_input(topic, FORECAST)
         self.create_subscription(StiffnessEstimate, STIFFNESS, self.on_stiffness, QOS_STATE)
@@ -64,7 +83,11 @@ class ForecastNode(TwinNode):
         self.mgt = 0.0
         self.crossing_change_m = 0.0
         self._restore()
+        self._plan_wake = threading.Event()
+        self._plan_inputs = None
         self._worker = self.start_worker(self._work, "forecast-worker")
+        if self.plan_years > 0:
+            self._plan_worker = self.start_worker(self._plan_work, "plan-worker")
         if run_on_start:
             self.request()
 
@@ -128,7 +151,7 @@ class ForecastNode(TwinNode):
         state = initial_state(self.turnout, trackbed_stiffness_n_per_m=k, trackbed_stiffness_std_n_per_m=sd,
                               crossing_change_m=dc, mgt=mgt)
         res = forecast(self.turnout, self.traffic, mgt + self.horizon, state=state, samples=self.samples,
-                       progress=False)
+                       progress=False, structural=True)
         msg = Forecast()
         for key, value in res.to_message_fields(stiffness_source=source).items():
             setattr(msg, key, value.tolist() if isinstance(value, np.ndarray) else value)
@@ -143,6 +166,47 @@ class ForecastNode(TwinNode):
                                f"{res.steps} steps, {res.samples} samples, {res.wall_time_s:.1f} s")
         self.set_status(DiagnosticStatus.OK, f"forecast to {mgt + self.horizon:.2f} MGT in {res.steps} steps, "
                                              f"{res.wall_time_s:.1f} s (stiffness from {source})")
+        if self.plan_years > 0:
+            # the plan runs in a thread of its own, the newest inputs only: it takes longer than the
+            # forecast and must not hold up the graph's flow (a replay waits for the forecast only)
+            with self._lock:
+                self._plan_inputs = (k, sd, source, mgt, dc)
+            self._plan_wake.set()
+
+    def _plan_work(self) -> None:
+        while not self._stop:
+            self._plan_wake.wait()
+            self._plan_wake.clear()
+            if self._stop:
+                return
+            with self._lock:
+                inputs, self._plan_inputs = self._plan_inputs, None
+            if inputs is None:
+                continue
+            try:
+                self._plan(*inputs)
+            except Exception as exc:  # noqa: BLE001 - a failed plan is reported, the node goes on
+                self.report_bad_input("plan_run", exc)
+
+    def _plan(self, k, sd, source: str, mgt: float, dc: float) -> None:
+        from turnout_twin.plan import PlanSettings, run_plan
+        from turnout_twin.plan.planner import plan_message_fields
+        now_ns = self.get_clock().now().nanoseconds
+        start = dt.datetime.fromtimestamp(now_ns / 1e9, dt.timezone.utc).date()
+        doc = run_plan(self.turnout, self.traffic, limits=self.limits, regime=self.regime,
+                       settings=PlanSettings(years=self.plan_years, samples=self.plan_samples,
+                                             dip_groups=self.plan_dip_groups, start_date=start, structural=False),
+                       state_stiffness=k, stiffness_std=sd, start_mgt=mgt, crossing_change_m=dc)
+        msg = Plan()
+        for key, value in plan_message_fields(doc, stiffness_source=source).items():
+            setattr(msg, key, value)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = self.turnout.name
+        self.plan_pub.publish(msg)
+        self.count("plans_published")
+        nxt = f"{msg.next_kind} at {msg.next_mgt:.2f} MGT ({msg.next_date})" if msg.next_kind else "none"
+        self.get_logger().info(f"plan over {self.plan_years:g} years: next intervention {nxt}; "
+                               f"{len(msg.intervention_kinds)} interventions, {doc['wall_time_s']:.1f} s")
 
     def _save(self) -> None:
         """Under self._lock."""
@@ -179,6 +243,7 @@ class ForecastNode(TwinNode):
     def destroy_node(self) -> None:
         self._stop = True
         self._wake.set()
+        self._plan_wake.set()
         super().destroy_node()
 
 

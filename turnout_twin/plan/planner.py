@@ -34,7 +34,7 @@ from turnout_twin.vti import TrackModel, crossing_panel_x_range
 from .limits import LimitSet, load_limits, percentiles, state_measures, time_to_limits
 from .regime import Regime, load_regime
 
-__all__ = ["PlanSettings", "run_plan", "line_speed_kmh", "reported_bearers"]
+__all__ = ["PlanSettings", "run_plan", "compare", "line_speed_kmh", "reported_bearers", "plan_message_fields"]
 
 GEOMETRY = ("longitudinal_level", "twist", "crossing_geometry_change")
 
@@ -67,12 +67,12 @@ def reported_bearers(turnout: Any) -> np.ndarray:
 
 
 class _Dates:
-    def __init__(self, traffic: Any, start: _dt.date):
+    def __init__(self, traffic: Any, start: _dt.date, start_mgt: float = 0.0):
         self.days_per_mgt = DAYS_PER_YEAR / traffic.mgt_per_year
-        self.start = start
+        self.start, self.start_mgt = start, float(start_mgt)
 
     def __call__(self, mgt: float) -> str:
-        return (self.start + _dt.timedelta(days=float(mgt) * self.days_per_mgt)).isoformat()
+        return (self.start + _dt.timedelta(days=(float(mgt) - self.start_mgt) * self.days_per_mgt)).isoformat()
 
 
 def _validity(limits: LimitSet, rep: np.ndarray):
@@ -108,9 +108,13 @@ class _RegimeRun:
 
 
 def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, horizon: float, rep, x_rep,
-                settings: PlanSettings, nominal: bool) -> _RegimeRun:
+                settings: PlanSettings, nominal: bool, start: Any = None) -> _RegimeRun:
     n = turnout.n_bearers
     state = initial_state(turnout, trackbed_stiffness_n_per_m=k)
+    if start is not None:
+        state.crossing_change_m, state.crossing_axles = start.crossing_change_m, start.crossing_axles
+        state.mgt, state.axles, state.days = start.mgt, start.axles, start.days
+        state.settlement_m = start.settlement_m.copy()
     k0 = np.array(k, float)
     mgt_per_year = traffic.mgt_per_year
     axles_per_mgt = traffic.axles_per_day / (traffic.gross_tonnes_per_day / 1e6)
@@ -119,9 +123,9 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
     decay_axles = law.decay_mgt * axles_per_mgt if law is not None else 1.0
     tamped_at = np.full((n, 2), -np.inf)
     last = {iv.kind: -np.inf for iv in regime.interventions}
-    due = {iv.kind: iv.interval_years * mgt_per_year for iv in regime.interventions if iv.interval_years}
+    due = {iv.kind: state.mgt + iv.interval_years * mgt_per_year for iv in regime.interventions if iv.interval_years}
     ageing = regime.pad_stiffening_per_mgt > 0
-    next_age = regime.ageing_step_mgt if ageing else np.inf
+    next_age = state.mgt + regime.ageing_step_mgt if ageing else np.inf
     valid = _validity(limits, rep)
     limit_objs = {name: limits.get(name) for iv in regime.interventions for name in iv.limits}
     events: list = []
@@ -170,7 +174,7 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
 
     validity = None
     stops = 0
-    box = {"state": state, "renewed": 0.0}
+    box = {"state": state, "renewed": state.mgt}
 
     def apply(kind: str, trigger: str, q_max_n: float) -> None:
         st = box["state"]
@@ -278,11 +282,14 @@ def _timeline(segments: list, limits: LimitSet, dates: _Dates) -> dict[str, Any]
 
 def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", regime: Regime | str = "condition_based",
              settings: PlanSettings = PlanSettings(), state_stiffness: np.ndarray | None = None,
-             stiffness_std: np.ndarray | None = None) -> dict[str, Any]:
+             stiffness_std: np.ndarray | None = None, start_mgt: float = 0.0,
+             crossing_change_m: float = 0.0) -> dict[str, Any]:
     """The plan of one turnout under one traffic (``plan --json``, INTERFACES.md, plus more keys).
 
     ``state_stiffness`` (n, 2): trackbed stiffness estimates to start from (e.g.
-    ``estimate-stiffness --json``), with their std for the sampling.
+    ``estimate-stiffness --json``), with their std for the sampling; ``start_mgt`` the
+    traffic already carried (the plan's dates count from it), ``crossing_change_m`` the
+    crossing's measured change (the twin's live state: the forecast node).
 
     Raises:
         ConfigError: bad limits / regime file, a regime naming a limit the file lacks.
@@ -297,18 +304,18 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
             for name in iv.limits:
                 limits.get(name)
     params = damage_params(turnout)
-    horizon = float(settings.years) * traffic.mgt_per_year
-    dates = _Dates(traffic, settings.start_date)
+    horizon = float(start_mgt) + float(settings.years) * traffic.mgt_per_year
+    dates = _Dates(traffic, settings.start_date, start_mgt)
     rep = reported_bearers(turnout)
     x_rep = np.asarray(turnout.bearer_x_m, float)[rep]
     k_nom = np.array(turnout.trackbed_stiffness_n_per_m if state_stiffness is None else state_stiffness, float)
 
     # 1. do nothing: when is each limit reached (every sample stops where the models end)
     valid = _validity(limits, rep)
+    state0 = initial_state(turnout, trackbed_stiffness_n_per_m=k_nom, trackbed_stiffness_std_n_per_m=stiffness_std,
+                           crossing_change_m=float(crossing_change_m), mgt=float(start_mgt))
     base = forecast(turnout, traffic, horizon, samples=settings.samples, seed=settings.seed, progress=False,
-                    dip_groups=settings.dip_groups, stop=lambda st, q, run: valid(st, q),
-                    state=initial_state(turnout, trackbed_stiffness_n_per_m=k_nom,
-                                        trackbed_stiffness_std_n_per_m=stiffness_std),
+                    dip_groups=settings.dip_groups, stop=lambda st, q, run: valid(st, q), state=state0,
                     structural=settings.structural)
     lim_rows = time_to_limits(base, limits, date_of=dates)
 
@@ -324,7 +331,8 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
             else:
                 k = k_nom * _lognormal(rng, params.uncertainty.trackbed_stiffness_cv, k_nom.shape)
             p = _sample_params(params, rng)
-        runs.append(_regime_run(turnout, traffic, p, k, limits, regime, horizon, rep, x_rep, settings, s == 0))
+        runs.append(_regime_run(turnout, traffic, p, k, limits, regime, horizon, rep, x_rep, settings, s == 0,
+                                start=state0))
     nom = runs[0]
     interventions = []
     seen: dict[str, int] = {}
@@ -352,6 +360,7 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
     out = {
         "turnout": turnout.name, "traffic": traffic.name, "regime": regime.name, "limits_file": limits.file,
         "line_speed_kmh": limits.speed_kmh, "horizon_years": float(settings.years), "horizon_mgt": round(horizon, 4),
+        "start_mgt": float(start_mgt),
         "mgt_per_year": round(traffic.mgt_per_year, 4), "start_date": settings.start_date.isoformat(),
         "samples": settings.samples,
         "limits": lim_rows,
@@ -362,6 +371,7 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
         "interventions": interventions,
         "counts": counts,
         "interventions_per_10_years": round(len(interventions) * 10.0 / float(settings.years), 3),
+        "last_mgt": round(float(nom.segments[-1].mgt[-1]), 4),
         "first_intervention": None if first is None else {
             "kind": first["kind"], "date": first["date"], "mgt": first["mgt"], "date_p05": first["date_p05"],
             "date_p95": first["date_p95"], "where": first["where"]},
@@ -420,3 +430,34 @@ def compare(turnout: Any, traffic: Any, scenarios: list, *, limits: str = "defau
             "wall_time_s": p["wall_time_s"]})
     return {"turnout": turnout.name, "traffic": traffic.name, "regime": regime, "horizon_years": settings.years,
             "samples": settings.samples, "scenarios": rows, "wall_time_s": round(time.perf_counter() - t0, 3)}
+
+
+def plan_message_fields(doc: dict[str, Any], *, stiffness_source: str = "config") -> dict[str, Any]:
+    """The fields of ``turnout_twin_msgs/Plan`` from a ``run_plan`` document (header excluded)."""
+    nan = float("nan")
+    ivs = doc["interventions"]
+    nxt = ivs[0] if ivs else None
+
+    def f(v: Any) -> float:
+        return nan if v is None else float(v)
+
+    lims = doc["limits"]
+    bv = doc.get("beyond_validity")
+    return {
+        "turnout_id": doc["turnout"], "traffic_id": doc["traffic"], "regime": doc["regime"],
+        "stiffness_source": stiffness_source, "start_mgt": float(doc.get("start_mgt", 0.0)),
+        "horizon_mgt": float(doc["horizon_mgt"]), "start_date": doc["start_date"],
+        "next_kind": nxt["kind"] if nxt else "", "next_where": list(nxt["where"]) if nxt else [],
+        "next_mgt": f(nxt["mgt"]) if nxt else nan, "next_mgt_p05": f(nxt["mgt_p05"]) if nxt else nan,
+        "next_mgt_p95": f(nxt["mgt_p95"]) if nxt else nan, "next_date": nxt["date"] if nxt else "",
+        "next_date_p05": (nxt["date_p05"] or "") if nxt else "", "next_date_p95": (nxt["date_p95"] or "") if nxt else "",
+        "intervention_kinds": [e["kind"] for e in ivs], "intervention_where": ["-".join(e["where"]) for e in ivs],
+        "intervention_mgt": [float(e["mgt"]) for e in ivs], "intervention_dates": [e["date"] for e in ivs],
+        "limit_names": [r["name"] for r in lims], "limit_locations": [r["location"] or "" for r in lims],
+        "limit_values": [float(r["limit"]) for r in lims], "limit_units": [r["unit"] for r in lims],
+        "limit_reached_mgt_p05": [f(r["reached_mgt"]["p05"]) for r in lims],
+        "limit_reached_mgt_p50": [f(r["reached_mgt"]["p50"]) for r in lims],
+        "limit_reached_mgt_p95": [f(r["reached_mgt"]["p95"]) for r in lims],
+        "beyond_validity": "" if not bv else f"from {bv['mgt']:.3f} MGT ({bv['date']}): {bv['reason']}",
+        "samples": int(doc["samples"]), "wall_time_s": float(doc["wall_time_s"]),
+    }

@@ -1,0 +1,60 @@
+"""Benchmark of the maintenance plan (issue 17; run on demand, not a test).
+
+1. a 10-year plan with interventions for one turnout: seed 000's benchmark turnout
+   (se_60e1_760_1in15, variable stiffness) under manchester_15_profiles (3.9 MGT a year,
+   39 MGT), the condition_based regime, the CLI's defaults (3 samples, 3 dip groups);
+   target: at most 60 s on the 2-core machine;
+2. a compare of 4 scenarios (baseline, usp_retrofit, speed_restriction, traffic_growth)
+   on the same turnout, 10 years, 1 sample each.
+
+Reports wall time, forecast steps, VTI passages and the plan's numbers.
+
+    PYTHONPATH=. python bench/bench_plan.py [--samples 3] [--skip-compare]
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import time
+
+from turnout_twin.config import load_traffic, load_turnout
+from turnout_twin.plan import PlanSettings, load_scenario, run_plan
+from turnout_twin.plan.cli import format_table
+from turnout_twin.plan.planner import compare
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--turnout", default="se_60e1_760_1in15")
+    ap.add_argument("--traffic", default="manchester_15_profiles")
+    ap.add_argument("--samples", type=int, default=3)
+    ap.add_argument("--years", type=float, default=10.0)
+    ap.add_argument("--skip-compare", action="store_true")
+    a = ap.parse_args()
+    t, tr = load_turnout(a.turnout), load_traffic(a.traffic)
+    print(f"cores: {os.cpu_count()}, load {os.getloadavg()[0]:.2f}")
+    t0 = time.perf_counter()
+    doc = run_plan(t, tr, settings=PlanSettings(years=a.years, samples=a.samples, start_date=dt.date(2027, 1, 1)))
+    wall = time.perf_counter() - t0
+    print(f"plan: {t.name} / {tr.name}, {a.years:g} years = {doc['horizon_mgt']:.1f} MGT, {a.samples} samples: "
+          f"{wall:.1f} s (target <= 60 s), {doc['steps']} nominal regime steps, {doc['passages']} VTI passages")
+    print(f"  counts {doc['counts']}, first {doc['first_intervention']}")
+    print(f"  do nothing until {doc['do_nothing']['until_mgt']} MGT ({doc['do_nothing']['stopped']})")
+    print(f"  beyond validity: {doc['beyond_validity']}")
+    print(f"  peak Q {doc['peak_contact_force_kn']} kN, max ballast pressure {doc['max_ballast_pressure_kpa']} kPa, "
+          f"max level {max(doc['timeline']['max_longitudinal_level_mm']):.2f} mm, max twist "
+          f"{max(doc['timeline']['max_twist_mm_per_m']):.2f} mm/m")
+    for r in doc["limits"]:
+        print(f"  {r['name']:<30} {r['location'] or '-':<9} {r['limit']:>7g} {r['unit']:<5} MGT {r['reached_mgt']}")
+    if a.skip_compare:
+        return
+    t0 = time.perf_counter()
+    scen = [load_scenario(n) for n in ("baseline", "usp_retrofit", "speed_restriction", "traffic_growth")]
+    cmp = compare(t, tr, scen, settings=PlanSettings(years=a.years, samples=1, start_date=dt.date(2027, 1, 1)))
+    print(f"compare of {len(scen)} scenarios, {a.years:g} years, 1 sample: {time.perf_counter() - t0:.1f} s")
+    print(format_table(cmp))
+
+
+if __name__ == "__main__":
+    main()
