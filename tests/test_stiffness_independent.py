@@ -116,11 +116,15 @@ def _estimate(bag: Path, out: Path) -> tuple[dict, str]:
     return json.loads(p.stdout), p.stderr
 
 
-QUASI_STATIC = [n for n in SUITE if n not in ("dynamic_timoshenko", "soft_bearer_euler_bernoulli")]
+GEOPHONE_OFF = ("a geophone 10 % above its configured natural frequency under-reads the slow part of the "
+                "deflection by (4.5/4.95)^2: the twin has no self-calibration of the sensor yet and reads the "
+                "trackbed ~20 % stiffer (README, trackbed stiffness)")
+CASES = [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=GEOPHONE_OFF)) if n == "geophone_off" else n
+         for n in SUITE if n != "soft_bearer_euler_bernoulli"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", QUASI_STATIC)
+@pytest.mark.parametrize("name", CASES)
 def test_suite_case(name, suite_dir):
     bag = bag_of(name, suite_dir)
     doc, err = _estimate(bag, suite_dir / f"{name}.json")
@@ -134,7 +138,7 @@ def test_suite_case(name, suite_dir):
         assert abs(res["soft_error_pct"]) <= 20.0
     # the void is flagged, and nothing else: a soft bearer is soft, not hanging
     assert sorted(res["voids_flagged"]) == sorted(res["voids_true"])
-    if name == "fully_instrumented":
+    if name in ("fully_instrumented", "dynamic_timoshenko"):
         ends = {(r["id"], r["side"]): r for r in doc["bearers"]}
         truth = {(b["id"], b["side"]): b for b in json.loads((bag / "truth.json").read_text())["bearers"]}
         for key in [("B001", "cess"), ("B001", "6ft"), ("B100", "cess"), ("B100", "6ft")]:
