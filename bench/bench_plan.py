@@ -9,7 +9,7 @@
 
 Reports wall time, forecast steps, VTI passages and the plan's numbers.
 
-    PYTHONPATH=. python bench/bench_plan.py [--samples 3] [--skip-compare]
+    PYTHONPATH=. python bench/bench_plan.py [--samples 3] [--dip-groups 3] [--skip-compare]
 """
 from __future__ import annotations
 
@@ -30,14 +30,17 @@ def main() -> None:
     ap.add_argument("--traffic", default="manchester_15_profiles")
     ap.add_argument("--samples", type=int, default=3)
     ap.add_argument("--years", type=float, default=10.0)
+    ap.add_argument("--dip-groups", type=int, default=3, help="dip groups (the CLI's default 3)")
     ap.add_argument("--skip-compare", action="store_true")
     a = ap.parse_args()
     t, tr = load_turnout(a.turnout), load_traffic(a.traffic)
     print(f"cores: {os.cpu_count()}, load {os.getloadavg()[0]:.2f}")
     t0 = time.perf_counter()
-    doc = run_plan(t, tr, settings=PlanSettings(years=a.years, samples=a.samples, start_date=dt.date(2027, 1, 1)))
+    doc = run_plan(t, tr, settings=PlanSettings(years=a.years, samples=a.samples, dip_groups=a.dip_groups,
+                                                     start_date=dt.date(2027, 1, 1)))
     wall = time.perf_counter() - t0
-    print(f"plan: {t.name} / {tr.name}, {a.years:g} years = {doc['horizon_mgt']:.1f} MGT, {a.samples} samples: "
+    print(f"plan: {t.name} / {tr.name}, {a.years:g} years = {doc['horizon_mgt']:.1f} MGT, {a.samples} samples, "
+          f"{a.dip_groups} dip groups: "
           f"{wall:.1f} s (target <= 60 s), {doc['steps']} nominal regime steps, {doc['passages']} VTI passages")
     print(f"  counts {doc['counts']}, first {doc['first_intervention']}")
     print(f"  do nothing until {doc['do_nothing']['until_mgt']} MGT ({doc['do_nothing']['stopped']})")
@@ -51,7 +54,8 @@ def main() -> None:
         return
     t0 = time.perf_counter()
     scen = [load_scenario(n) for n in ("baseline", "usp_retrofit", "speed_restriction", "traffic_growth")]
-    cmp = compare(t, tr, scen, settings=PlanSettings(years=a.years, samples=1, start_date=dt.date(2027, 1, 1)))
+    cmp = compare(t, tr, scen, settings=PlanSettings(years=a.years, samples=1, dip_groups=a.dip_groups,
+                                                          start_date=dt.date(2027, 1, 1)))
     print(f"compare of {len(scen)} scenarios, {a.years:g} years, 1 sample: {time.perf_counter() - t0:.1f} s")
     print(format_table(cmp))
 

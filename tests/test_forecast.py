@@ -214,3 +214,34 @@ def test_cli_run_forecast(capsys):
         run_forecast(argparse.Namespace(turnout="at_60e1_500_1in12", traffic="er20_vienna", to_mgt=-1, json=True))
     with pytest.raises(ConfigError, match="no turnouts config 'nope'"):
         run_forecast(argparse.Namespace(turnout="nope", traffic="er20_vienna", to_mgt=1.0, json=True))
+
+
+def test_rest_geometry_voids_from_settlement():
+    """forecast/voids.py: no settlement is the configured state; a uniform settlement lowers the
+    track as a whole; one bearer settling alone is bridged by the rail and hangs in a void."""
+    from turnout_twin.forecast.voids import rest_geometry
+    t = load_turnout("plain_60e1")
+    tm = TrackModel.from_turnout(t)
+    n = tm.n_bearers
+    rail, gap = rest_geometry(tm, np.zeros((n, 2)))
+    assert np.abs(rail).max() < 1e-12 and np.array_equal(gap, tm.gap)
+    rail, gap = rest_geometry(tm, np.full((n, 2), 2e-3))
+    assert np.allclose(rail, 2e-3, atol=1e-9) and gap.max() < 1e-9
+    s = np.zeros((n, 2))
+    s[50, 0] = 1e-3
+    rail, gap = rest_geometry(tm, s)
+    # the rail follows by the bearer's own weight only (a few micrometres): the end hangs
+    assert 0 < rail[50, 0] < 0.05e-3
+    assert gap[50, 0] == pytest.approx(1e-3 - rail[50, 0], rel=0.05)
+    assert gap[50, 1] == 0.0 and gap[49, 0] == 0.0
+
+
+def test_forecast_with_evolving_voids_grows_the_gap_not_the_dip():
+    t, tr = load_turnout("se_60e1_760_1in15_usp"), load_traffic("manchester_15_profiles")
+    a = forecast(t, tr, 1.0, dip_groups=1, evolve_voids=True)
+    b = forecast(t, tr, 1.0, dip_groups=1)
+    j = int(np.argmax(a.settlement_m[-1]))
+    assert a.void_gap_m[-1].max() > 0.3 * a.settlement_m[-1, j]   # the settled crossing bearers hang
+    assert b.void_gap_m.max() == 0.0
+    # less running-surface dip, lower loads: it settles less than when the rail follows the ballast
+    assert a.settlement_m[-1].max() < b.settlement_m[-1].max()

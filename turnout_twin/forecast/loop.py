@@ -179,6 +179,7 @@ class ForecastResult:
     sample_ballast_pressure_max_pa: np.ndarray | None = None    # (samples, S, B): max over ends and the mix
     structural: Any = None                # forecast.structural.StructuralLoads of the nominal run (S states)
     stopped: str = ""                     # why the run ended before to_mgt ("" = it reached to_mgt)
+    void_gap_m: np.ndarray | None = None  # (S, B, 2) nominal run: the void gaps of the reported bearer ends
 
     def to_message_fields(self, *, stiffness_source: str = "config") -> dict[str, Any]:
         """The fields of ``turnout_twin_msgs/Forecast`` (SI; bearer-major ``b * steps + s``), header excluded."""
@@ -201,8 +202,9 @@ class ForecastResult:
 
     def _structural_fields(self, flat) -> dict[str, Any]:
         st = self.structural
-        if st is None:
-            return {}
+        if st is None:   # the fields exist, empty (Forecast.msg: "empty when not computed")
+            return {"max_rail_moment_nm": np.zeros(0), "crossing_moment_nm": np.zeros(0),
+                    "bearer_moment_nm": np.zeros(0, np.float32), "ballast_pressure_pa": np.zeros(0, np.float32)}
         return {"max_rail_moment_nm": st.rail_moment_nm.max(axis=(1, 2)).astype(float),
                 "crossing_moment_nm": st.crossing_moment_nm.astype(float),
                 "bearer_moment_nm": flat(st.bearer_moment_rail_seat_nm), "ballast_pressure_pa": flat(st.ballast_pressure_pa)}
@@ -238,6 +240,8 @@ class ForecastResult:
             "passages_per_step": int(self.passages_per_step), "wall_time_s": float(self.wall_time_s),
             "parameters_source": self.params.source,
             **self._structural_json(),
+            **({"max_void_gap_mm": (self.void_gap_m.max(axis=(1, 2)) * 1e3).round(5).tolist()}
+               if self.void_gap_m is not None and self.void_gap_m.size else {}),
             **({"stopped": self.stopped} if self.stopped else {}),
         }
 
@@ -273,6 +277,7 @@ class _Run:
     state: ForecastState
     passages: int = 0
     pressure_max: list = field(default_factory=list)   # (B,) per record
+    gaps: list = field(default_factory=list)           # (B, 2) void gaps the passages saw, per record
     structural: list = field(default_factory=list)     # tuples of PanelStructure.evaluate per record
     stopped: str = ""
     bearer_ids: tuple = ()
@@ -313,6 +318,7 @@ class _Context:
         self.traj_shift = (float(c.transition_x_m) - self.dmap.transition_from_tip_m) if c is not None else None
         self.q_wheels = list(_DIP_SIDE_WHEELS[DIP_SIDE])
         self.evolve_crossing, self.structural, self.stop, self.rate_factor = True, False, None, None
+        self.evolve_voids, self.last_gap = False, None
 
     def bogie(self, name: str, half_gauge: float) -> BogieModel:
         if name not in self.bogies:
@@ -335,6 +341,13 @@ def _evaluate(ctx, t, tm, idx, loaded, state, params, model):
     li = np.flatnonzero(loaded)
     s_panel[: li[0]] = s_panel[li[0]]
     s_panel[li[-1] + 1:] = s_panel[li[-1]]
+    track = tm
+    gap = tm.gap
+    if ctx.evolve_voids and np.any(s_panel > 0):
+        # the rail rests on the settled ballast (it bridges short hollows: voids) - forecast/voids.py
+        from .voids import rest_geometry
+        s_panel, gap = rest_geometry(tm, s_panel)
+        track = tm.with_gap(gap)
     traj = None
     if state.crossing_change_m > 0 and ctx.traj_shift is not None:
         x_tip, dz = ctx.dmap.trajectory_change(state.crossing_change_m)
@@ -349,7 +362,7 @@ def _evaluate(ctx, t, tm, idx, loaded, state, params, model):
         dt = ctx.dt if ctx.dt is None else min(ctx.dt, m.dip_length_m / (40 * v)) if m.dip_depth_m > 0 else ctx.dt
         res = simulate_passage(t, ctx.bogie(m.vehicle, tm.half_gauge), m.speed_kmh,
                                dip=Dip(m.dip_depth_m, m.dip_length_m), wheel_trajectory=traj,
-                               settlement_m=s_panel, track=tm, dt=dt, dip_side=DIP_SIDE)
+                               settlement_m=s_panel, track=track, dt=dt, dip_side=DIP_SIDE)
         force[j] = res.bearer_max_force_n[li]
         press[j] = res.bearer_max_pressure_pa[li]
         qw = res.contact_force_lp250_n[:, ctx.q_wheels].max(axis=0)
@@ -359,6 +372,7 @@ def _evaluate(ctx, t, tm, idx, loaded, state, params, model):
     rates = np.stack([settlement_rate(model, force[j], press[j], params) for j in range(k)])
     rate = np.einsum("k,kbs->bs", w, rates)
     g = float(np.einsum("k,ka->", w, load_factor(state.crossing_axles, q_axle, params.crossing)) / 2.0)
+    ctx.last_gap = gap[li]
     return rate, g, float(w @ q_peak), float(q_peak.max()), (force, press, q_axle), k
 
 
@@ -389,6 +403,7 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
         run.q_mean.append(qm)
         run.q_max.append(qx)
         run.pressure_max.append(loads[1].max(axis=(0, 2)))
+        run.gaps.append(ctx.last_gap)
         if ps is not None:
             run.structural.append(ps.evaluate(qx, wheel_static, loads[0].max(axis=0), loads[1].max(axis=0)))
         if st.mgt >= to_mgt - 1e-12:
@@ -454,7 +469,7 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
              progress: bool | None = None, x_range: tuple[float, float] | None = None,
              dt: float | None = DT_FORECAST_S, speed_points: int = 1, dip_groups: int | None = None,
              checkpoints_mgt: tuple[float, ...] = (), evolve_crossing: bool = True, structural: bool = False,
-             stop: Any = None, rate_factor: Any = None) -> ForecastResult:
+             stop: Any = None, rate_factor: Any = None, evolve_voids: bool = False) -> ForecastResult:
     """Forecast settlement and crossing change from ``state`` (default: new) to ``to_mgt``.
 
     Args:
@@ -474,6 +489,10 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
         stop: ``stop(state, q_max_n, run) -> str`` checked after every step; a non-empty
             answer ends that sample's run there (``ForecastResult.stopped``: the plan's
             limits and the models' validity range).
+        evolve_voids: the rail rests on the settled ballast (forecast/voids.py): a bearer end that
+            settled more than the rail can follow hangs in a void. Default False: the settlement
+            is the running-surface irregularity itself and no void forms (the scheme seed 000's
+            trends were reproduced with; with voids the growth is self-limiting instead, README).
         rate_factor: ``rate_factor(state) -> (factor (n, 2) or None, max_step_axles or None)``:
             a multiplier of the settlement rate per bearer end (disturbed ballast after
             tamping) and a cap on the step while it changes.
@@ -500,6 +519,7 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
     ctx = _Context(turnout, traffic, params, x_range, dt, speed_points, dip_groups, state)
     ctx.evolve_crossing = bool(evolve_crossing)
     ctx.structural, ctx.stop, ctx.rate_factor = bool(structural), stop, rate_factor
+    ctx.evolve_voids = bool(evolve_voids)
     prog = Progress(turnout.name, to_mgt - state.mgt, samples, enabled=progress)
     rng = np.random.default_rng(seed)
     runs = []
@@ -545,7 +565,7 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
         sample_settlement_side_m=sett, sample_crossing_change_m=cross,
         sample_peak_contact_force_max_n=np.stack([on_grid(r, r.q_max) for r in runs]),
         sample_ballast_pressure_max_pa=np.stack([on_grid(r, r.pressure_max) for r in runs]),
-        structural=_structural(nom), stopped=nom.stopped)
+        structural=_structural(nom), stopped=nom.stopped, void_gap_m=np.array(nom.gaps))
     prog.update(samples - 1, to_mgt - state.mgt, to_mgt - state.mgt, res.steps, force=bool(progress))
     res.wall_time_s = time.perf_counter() - t0
     return res

@@ -20,6 +20,7 @@
 from __future__ import annotations
 
 import datetime as _dt
+import os
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -47,6 +48,7 @@ class PlanSettings:
     dip_groups: int | None = 3
     start_date: _dt.date = _dt.date(2027, 1, 1)
     structural: bool = True
+    workers: int | None = None   # processes for the samples (None: 2 when there are several samples and cores)
 
 
 def line_speed_kmh(traffic: Any) -> float:
@@ -251,6 +253,13 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
     return _RegimeRun(events, segments, validity, stops)
 
 
+def _do_nothing(turnout, traffic, horizon: float, settings: PlanSettings, state0, limits: LimitSet, rep):
+    valid = _validity(limits, rep)
+    return forecast(turnout, traffic, horizon, samples=settings.samples, seed=settings.seed, progress=False,
+                    dip_groups=settings.dip_groups, stop=lambda st, q, run: valid(st, q), state=state0,
+                    structural=settings.structural)
+
+
 def _timeline(segments: list, limits: LimitSet, dates: _Dates) -> dict[str, Any]:
     cols: dict[str, list] = {k: [] for k in ("mgt", "max_settlement_mm", "max_longitudinal_level_mm",
                                              "max_twist_mm_per_m", "crossing_change_mm", "peak_contact_force_kn",
@@ -310,18 +319,11 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
     x_rep = np.asarray(turnout.bearer_x_m, float)[rep]
     k_nom = np.array(turnout.trackbed_stiffness_n_per_m if state_stiffness is None else state_stiffness, float)
 
-    # 1. do nothing: when is each limit reached (every sample stops where the models end)
-    valid = _validity(limits, rep)
     state0 = initial_state(turnout, trackbed_stiffness_n_per_m=k_nom, trackbed_stiffness_std_n_per_m=stiffness_std,
                            crossing_change_m=float(crossing_change_m), mgt=float(start_mgt))
-    base = forecast(turnout, traffic, horizon, samples=settings.samples, seed=settings.seed, progress=False,
-                    dip_groups=settings.dip_groups, stop=lambda st, q, run: valid(st, q), state=state0,
-                    structural=settings.structural)
-    lim_rows = time_to_limits(base, limits, date_of=dates)
-
-    # 2. the regime, sample by sample with the forecast's own draws
+    # the draws of every sample, made here (the same whatever runs them)
     rng = np.random.default_rng(settings.seed)
-    runs: list[_RegimeRun] = []
+    draws = []
     for s in range(settings.samples):
         k, p = k_nom, params
         if s > 0:
@@ -331,8 +333,24 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
             else:
                 k = k_nom * _lognormal(rng, params.uncertainty.trackbed_stiffness_cv, k_nom.shape)
             p = _sample_params(params, rng)
-        runs.append(_regime_run(turnout, traffic, p, k, limits, regime, horizon, rep, x_rep, settings, s == 0,
-                                start=state0))
+        draws.append((p, k))
+    # 1. do nothing: when is each limit reached (every sample stops where the models end);
+    # 2. the regime, sample by sample with the forecast's own draws. Independent: run side by
+    # side in processes when there are cores for it (the VTI is single-threaded)
+    workers = settings.workers or (min(2, os.cpu_count() or 1) if settings.samples > 1 else 1)
+    jobs = [(_do_nothing, (turnout, traffic, horizon, settings, state0, limits, rep))] + [
+        (_regime_run, (turnout, traffic, p, k, limits, regime, horizon, rep, x_rep, settings, s == 0, state0))
+        for s, (p, k) in enumerate(draws)]
+    if workers > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+        # spawn, not fork: the caller may have threads (the forecast node)
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            results = [f.result() for f in [pool.submit(fn, *a) for fn, a in jobs]]
+    else:
+        results = [fn(*a) for fn, a in jobs]
+    base, runs = results[0], results[1:]
+    lim_rows = time_to_limits(base, limits, date_of=dates)
     nom = runs[0]
     interventions = []
     seen: dict[str, int] = {}
