@@ -415,6 +415,12 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
     return out
 
 
+def _scenario_plan(sc, turnout, traffic, limits, regime, settings):
+    from .scenario import apply_scenario
+    t, tr = apply_scenario(sc, turnout, traffic)
+    return t, tr, run_plan(t, tr, limits=limits, regime=regime, settings=settings)
+
+
 def compare(turnout: Any, traffic: Any, scenarios: list, *, limits: str = "default",
             regime: str = "condition_based", settings: PlanSettings = PlanSettings(samples=1)) -> dict[str, Any]:
     """``compare --json``: the plan of every scenario (``Scenario`` objects) on the same turnout.
@@ -422,12 +428,21 @@ def compare(turnout: Any, traffic: Any, scenarios: list, *, limits: str = "defau
     Each scenario's limits are chosen by its own line speed (a speed restriction moves the
     longitudinal level to another EN 13848-5 band).
     """
-    from .scenario import apply_scenario
+    import dataclasses
     t0 = time.perf_counter()
     rows = []
-    for sc in scenarios:
-        t, tr = apply_scenario(sc, turnout, traffic)
-        p = run_plan(t, tr, limits=limits, regime=regime, settings=settings)
+    # the scenarios side by side in processes (each plan then serial)
+    workers = settings.workers or (min(2, os.cpu_count() or 1) if len(scenarios) > 1 else 1)
+    inner = dataclasses.replace(settings, workers=1)
+    jobs = [(sc, turnout, traffic, limits, regime, inner) for sc in scenarios]
+    if workers > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            done = [f.result() for f in [pool.submit(_scenario_plan, *j) for j in jobs]]
+    else:
+        done = [_scenario_plan(*j) for j in jobs]
+    for sc, (t, tr, p) in zip(scenarios, done):
         lim = {r["name"]: r for r in p["limits"]}
         cross = lim.get("crossing_geometry_change_al", {}).get("reached_mgt", {}).get("p50")
         fi = p["first_intervention"]
