@@ -37,6 +37,7 @@ spread into fewer equal-weight groups.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -59,6 +60,7 @@ DT_FORECAST_S = 2e-4          # vti/README.md: 250 Hz peak within 0.05 % (ER20);
 DIP_SIDE = "6ft"              # the crossing rail of the bundled turnouts (vti/README.md caveat)
 _DIP_SIDE_WHEELS = {"6ft": (1, 3), "cess": (0, 2), "both": (0, 1, 2, 3)}
 _GH3 = ((-np.sqrt(3.0), 1 / 6), (0.0, 2 / 3), (np.sqrt(3.0), 1 / 6))   # Gauss-Hermite, 3 points
+_DIP_MAPS: dict = {}
 
 
 @dataclass(frozen=True)
@@ -312,8 +314,16 @@ class _Context:
         self.axles_per_mgt = traffic.axles_per_day / (gross_t / 1e6)
         self.calendar_days_per_mgt = DAYS_PER_YEAR / traffic.mgt_per_year
         self.bogies: dict[str, BogieModel] = {}
-        self.dmap = dip_map(params.basis, measured=(state.crossing_section_rails, state.crossing_section_position_m,
-                                                    state.crossing_basis) if state.crossing_basis_measured else None)
+        if state.crossing_basis_measured:
+            self.dmap = dip_map(params.basis, measured=(state.crossing_section_rails, state.crossing_section_position_m,
+                                                        state.crossing_basis))
+        else:
+            # the parametric map depends on the basis parameters only: built once per process (a plan
+            # runs the forecast in dozens of segments; 0.3 s each)
+            key = dataclasses.astuple(params.basis)
+            if key not in _DIP_MAPS:
+                _DIP_MAPS[key] = dip_map(params.basis, measured=None)
+            self.dmap = _DIP_MAPS[key]
         c = turnout.crossing
         self.traj_shift = (float(c.transition_x_m) - self.dmap.transition_from_tip_m) if c is not None else None
         self.q_wheels = list(_DIP_SIDE_WHEELS[DIP_SIDE])
