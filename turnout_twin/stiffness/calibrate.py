@@ -460,13 +460,23 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
     t0 = time.perf_counter()
     ext, tm, channel_end = calibration_track(turnout, s.approach_m, s.departure_m)
     sets = []
+    skipped = []
     for group in group_by_consist(passages):
         try:
             sets.append(build_measurements(group, tm, channel_end))
         except ValueError as exc:
+            skipped.append(str(exc))
             say(f"skipped: {exc}")
     if not sets:
-        raise ValueError("no passage with a usable measurement")
+        # say why: which vehicles were seen and what became of the channels
+        status: dict[str, int] = {}
+        for p in passages:
+            for st in p.channel_status:
+                status[st] = status.get(st, 0) + 1
+        vehicles_seen = sorted({v for p in passages for v in p.vehicle_types})
+        raise ValueError(f"no passage with a usable measurement ({len(passages)} passages; vehicles "
+                         f"{vehicles_seen}; channel status counts {status}"
+                         + (f"; {skipped[0]}" if skipped else "") + ")")
     boef, observed = first_estimate(ext, tm, sets)
     k_lo, k_hi = np.log(s.min_stiffness_kn_per_mm * 1e6), np.log(s.max_stiffness_kn_per_mm * 1e6)
     boef = np.clip(boef, k_lo, k_hi)
