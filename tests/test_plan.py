@@ -409,3 +409,24 @@ def test_cli_compare_table_and_plot(tmp_path):
     assert rows["soft_crossing_support"]["first_intervention_date"] > rows["stiff_crossing_support"]["first_intervention_date"]
     assert "scenario" in r.stderr and "soft_crossing_support" in r.stderr      # the table
     assert (out / "compare.png").stat().st_size > 1000 and "soft_crossing_support" in (out / "report.html").read_text()
+
+
+def test_plan_stiffness_file(tmp_path):
+    """--stiffness: the estimate-stiffness --json document sets the start stiffness (config elsewhere);
+    a file that is not one is a one-line error naming it."""
+    from turnout_twin.cli import CliError
+    from turnout_twin.plan.cli import _stiffness
+    t = load_turnout("at_60e1_500_1in12")
+    good = tmp_path / "est.json"
+    good.write_text(json.dumps({"passages_used": 3, "bearers": [
+        {"id": t.bearer_ids[10], "side": "cess", "stiffness_kn_per_mm": 12.5, "std_kn_per_mm": 1.0}]}))
+    k, sd = _stiffness(str(good), t)
+    assert k[10, 0] == pytest.approx(12.5e6) and sd[10, 0] == pytest.approx(1e6)
+    assert k[11, 0] == t.trackbed_stiffness_n_per_m[11, 0]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"bearers": [{"id": "B999", "side": "cess", "stiffness_kn_per_mm": 1.0}]}))
+    with pytest.raises(CliError, match=r"bad.json: bearers\[0\]: expected id"):
+        _stiffness(str(bad), t)
+    bad.write_text("[1, 2]")
+    with pytest.raises(CliError, match="expected the estimate-stiffness --json document"):
+        _stiffness(str(bad), t)
