@@ -430,3 +430,34 @@ def test_plan_stiffness_file(tmp_path):
     bad.write_text("[1, 2]")
     with pytest.raises(CliError, match="expected the estimate-stiffness --json document"):
         _stiffness(str(bad), t)
+
+
+def test_plan_sigterm_stops_its_sample_processes(tmp_path):
+    """The samples run in processes of the plan's own: SIGTERM ends the plan with one line, exit
+    143, and none of them is left behind."""
+    import signal
+    import time
+
+    import psutil
+    exe = Path(sys.executable).parent / "turnout-twin"
+    proc = subprocess.Popen([str(exe), "plan", "--turnout", "se_60e1_760_1in15", "--traffic", "manchester_15_profiles",
+                             "--years", "5", "--samples", "3"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        me = psutil.Process(proc.pid)
+        deadline = time.monotonic() + 120
+        workers: list = []
+        while time.monotonic() < deadline and len(workers) < 2:   # wait for the condition, not a fixed time
+            workers = [c for c in me.children() if "spawn_main" in " ".join(c.cmdline())]
+            time.sleep(0.2)
+        assert len(workers) >= 2, "the sample processes did not start"
+        proc.send_signal(signal.SIGTERM)
+        err = proc.communicate(timeout=60)[1]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert err.strip().splitlines()[-1].endswith("interrupted (SIGTERM); stopped, no result written")
+    assert "Traceback" not in err
+    gone, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive

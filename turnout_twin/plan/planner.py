@@ -253,6 +253,44 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
     return _RegimeRun(events, segments, validity, stops)
 
 
+def _worker_init() -> None:
+    """A pool worker ends with the plan that started it (even a kill -9 of it: PR_SET_PDEATHSIG on
+    Linux) and leaves Ctrl-C to it (the parent stops the workers and says so, one line)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)   # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def _run_jobs(jobs: list, workers: int) -> list:
+    """[fn(*args)] of the jobs, in order; in ``workers`` spawned processes when > 1 (spawn, not
+    fork: the caller may have threads, e.g. the forecast node). On any exception or interrupt in
+    the parent the workers it started are stopped before it propagates."""
+    if workers <= 1:
+        return [fn(*a) for fn, a in jobs]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_init)
+    try:
+        futures = [pool.submit(fn, *a) for fn, a in jobs]
+        out = [f.result() for f in futures]
+    except BaseException:
+        procs = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            if p.is_alive():
+                p.kill()
+        for p in procs:
+            p.join(timeout=5)
+        raise
+    pool.shutdown(wait=True)
+    return out
+
+
 def _do_nothing(turnout, traffic, horizon: float, settings: PlanSettings, state0, limits: LimitSet, rep):
     valid = _validity(limits, rep)
     return forecast(turnout, traffic, horizon, samples=settings.samples, seed=settings.seed, progress=False,
@@ -341,14 +379,7 @@ def run_plan(turnout: Any, traffic: Any, *, limits: LimitSet | str = "default", 
     jobs = [(_do_nothing, (turnout, traffic, horizon, settings, state0, limits, rep))] + [
         (_regime_run, (turnout, traffic, p, k, limits, regime, horizon, rep, x_rep, settings, s == 0, state0))
         for s, (p, k) in enumerate(draws)]
-    if workers > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-        # spawn, not fork: the caller may have threads (the forecast node)
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            results = [f.result() for f in [pool.submit(fn, *a) for fn, a in jobs]]
-    else:
-        results = [fn(*a) for fn, a in jobs]
+    results = _run_jobs(jobs, workers)
     base, runs = results[0], results[1:]
     lim_rows = time_to_limits(base, limits, date_of=dates)
     nom = runs[0]
@@ -435,13 +466,7 @@ def compare(turnout: Any, traffic: Any, scenarios: list, *, limits: str = "defau
     workers = settings.workers or (min(2, os.cpu_count() or 1) if len(scenarios) > 1 else 1)
     inner = dataclasses.replace(settings, workers=1)
     jobs = [(sc, turnout, traffic, limits, regime, inner) for sc in scenarios]
-    if workers > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            done = [f.result() for f in [pool.submit(_scenario_plan, *j) for j in jobs]]
-    else:
-        done = [_scenario_plan(*j) for j in jobs]
+    done = _run_jobs([(_scenario_plan, j) for j in jobs], workers)
     for sc, (t, tr, p) in zip(scenarios, done):
         lim = {r["name"]: r for r in p["limits"]}
         cross = lim.get("crossing_geometry_change_al", {}).get("reached_mgt", {}).get("p50")
