@@ -330,6 +330,10 @@ def main(argv: list[str] | None = None) -> int:
     import signal
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, _raise_interrupted)
+    # Ctrl-C / kill -INT stops cleanly even when the shell that started us ignored SIGINT (a
+    # background job of a non-interactive shell inherits SIG_IGN, and Python then installs no
+    # KeyboardInterrupt handler): as the nodes do (nodes/common.py)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         result = args.handler(args)
     except (CliError, ConfigError, BagError, OSError) as exc:
