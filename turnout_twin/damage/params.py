@@ -22,8 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from turnout_twin.config import ConfigError, config_dirs
-from turnout_twin.config.paths import display_name
+from turnout_twin.config.paths import config_path, display_name
 from turnout_twin.config.schema import Node, load_yaml, mapping, number, string
 
 __all__ = ["HettlerParams", "SatoParams", "CrossingParams", "BasisParams", "StepParams", "UncertaintyParams",
@@ -166,20 +165,7 @@ def damage_file_path(name_or_path: str | os.PathLike[str]) -> Path:
     Raises:
         ConfigError: no such file (names what was looked for).
     """
-    text = str(name_or_path)
-    if isinstance(name_or_path, os.PathLike) or "/" in text or text.endswith((".yaml", ".yml")):
-        path = Path(name_or_path).expanduser()
-        if path.is_file():
-            return path
-        tried = [path]
-    else:
-        tried = [d / "damage" / f"{text}.yaml" for d in config_dirs()]
-        for path in tried:
-            if path.is_file():
-                return path
-    bundled = sorted({p.stem for d in config_dirs() for p in (d / "damage").glob("*.yaml")})
-    raise ConfigError(f"no damage config {text!r} (looked for {', '.join(str(p) for p in tried)}); "
-                      f"bundled damage configs: {', '.join(bundled) or 'none'}")
+    return config_path("damage", name_or_path)
 
 
 def load_damage_file(name_or_path: str | os.PathLike[str] = "default") -> DamageParams:

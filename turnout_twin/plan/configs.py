@@ -11,8 +11,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from turnout_twin.config import ConfigError, config_dirs
-from turnout_twin.config.paths import display_name
+from turnout_twin.config import ConfigError, bundled_names
+from turnout_twin.config.paths import config_path, display_name
 from turnout_twin.config.schema import Node, load_yaml
 
 __all__ = ["plan_config_path", "read_plan_config", "bundled"]
@@ -21,7 +21,7 @@ KINDS = ("limits", "regimes", "scenarios")
 
 
 def bundled(kind: str) -> list[str]:
-    return sorted({p.stem for d in config_dirs() for p in (d / kind).glob("*.yaml")})
+    return bundled_names(kind)
 
 
 def plan_config_path(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
@@ -32,19 +32,7 @@ def plan_config_path(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
     """
     if kind not in KINDS:
         raise ConfigError(f"unknown plan config kind {kind!r}; expected one of {', '.join(KINDS)}")
-    text = str(name_or_path)
-    if isinstance(name_or_path, os.PathLike) or "/" in text or text.endswith((".yaml", ".yml")):
-        path = Path(name_or_path).expanduser()
-        if path.is_file():
-            return path
-        tried = [path]
-    else:
-        tried = [d / kind / f"{text}.yaml" for d in config_dirs()]
-        for path in tried:
-            if path.is_file():
-                return path
-    raise ConfigError(f"no {kind} config {text[:80]!r} (looked for {', '.join(str(p) for p in tried)}); "
-                      f"bundled {kind}: {', '.join(bundled(kind)) or 'none'}")
+    return config_path(kind, name_or_path)
 
 
 def read_plan_config(kind: str, name_or_path: str | os.PathLike[str]) -> tuple[Node, Path]:
