@@ -62,3 +62,16 @@ def executor(ros_context):
         ex.remove_node(node)
         node.destroy_node()
     ex.shutdown()
+
+
+@pytest.fixture(scope="module")
+def site():
+    """The UK site (uk_56e1_1in13_usp), its uk_mixed traffic, the first consist's layout, x per channel."""
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.ingest.trains import train_layout
+
+    tr = load_traffic("uk_mixed")
+    t = load_turnout("uk_56e1_1in13_usp")
+    layout = train_layout(tr.trains[0].consist, tr.vehicles)
+    x_of = {c.id: float(t.bearer_x_m[c.bearer_index]) for c in t.channels}
+    return t, tr, layout, x_of

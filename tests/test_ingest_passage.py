@@ -5,21 +5,12 @@ import numpy as np
 import pytest
 
 from synthetic_trains import boef_passage
-from turnout_twin.config import load_traffic, load_turnout
 from turnout_twin.ingest.passage import (PassageError, PassageParams, PassageWindow, analyse_passage, bogie_groups,
                                          peak_to_trough)
-from turnout_twin.ingest.trains import train_layout
 
 FS = 500.0
 
 
-@pytest.fixture(scope="module")
-def site():
-    tr = load_traffic("uk_mixed")
-    t = load_turnout("uk_56e1_1in13_usp")
-    layout = train_layout(tr.trains[0].consist, tr.vehicles)
-    x_of = {c.id: float(t.bearer_x_m[c.bearer_index]) for c in t.channels}
-    return t, tr, layout, x_of
 
 
 def _run(site, *, kind="geophone", speed=23.4, noise=2e-5, mutate=None, params=None, seed=0):

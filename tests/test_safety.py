@@ -301,16 +301,7 @@ def test_a_bad_namespace_is_one_line_before_any_node_starts():
 
 
 # --- plausibility checks that speak ----------------------------------------------------------------
-@pytest.fixture(scope="module")
-def site():
-    from turnout_twin.config import load_traffic, load_turnout
-    from turnout_twin.ingest.trains import train_layout
-
-    tr = load_traffic("uk_mixed")
-    t = load_turnout("uk_56e1_1in13_usp")
-    layout = train_layout(tr.trains[0].consist, tr.vehicles)
-    x_of = {c.id: float(t.bearer_x_m[c.bearer_index]) for c in t.channels}
-    return t, tr, layout, x_of
+# the `site` fixture (the UK site, its traffic's first consist, channel positions) is in conftest.py
 
 
 def _passage(site, mutate=None, speed=23.4, kind="geophone", ids=None):
