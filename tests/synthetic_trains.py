@@ -45,7 +45,7 @@ def one_train_stream(turnout, *, traffic="uk_mixed", speed=23.4, seed=3, noise_s
     """The first train of `traffic` over every channel of `turnout`, between stretches of noise.
 
     Returns (stream (C,N) at `fs`, BOEF true deflection (C,M), axle sample index per channel
-    (C,A), the first sample of the train in `stream`). The node, pipeline and recording tests
+    (C,A), the train's samples in `stream` as a slice). The node, pipeline and recording tests
     share it, so their trains are one and the same.
     """
     from turnout_twin.config import load_traffic
@@ -59,4 +59,5 @@ def one_train_stream(turnout, *, traffic="uk_mixed", speed=23.4, seed=3, noise_s
     rng = np.random.default_rng(noise_seed)
     before = rng.normal(0, noise, (len(chans), int(quiet_before_s * fs)))
     after = rng.normal(0, noise, (len(chans), int(quiet_after_s * fs)))
-    return np.hstack([before, raw, after]), true, idx, before.shape[1]
+    train = slice(before.shape[1], before.shape[1] + raw.shape[1])
+    return np.hstack([before, raw, after]), true, idx, train

@@ -49,10 +49,9 @@ def test_an_ingest_killed_mid_train_reads_the_gap_from_the_recording(ros_context
     from turnout_twin_msgs.msg import Passage, Progress, SensorBlock
 
     t = load_turnout("uk_56e1_1in13_usp")
-    stream, _, _, first = one_train_stream(t, fs=FS)
-    raw_samples = stream.shape[1] - first - int(8 * FS)
+    stream, _, _, samples = one_train_stream(t, fs=FS)
     blocks = _geophone_blocks(stream, t, 1_750_000_000 * 10**9, int(0.5 * FS))
-    train = (first // int(0.5 * FS), (first + raw_samples) // int(0.5 * FS))  # the blocks the train is in
+    train = (samples.start // int(0.5 * FS), samples.stop // int(0.5 * FS))  # the blocks the train is in
     kill_at, restart_at = train[0] + (train[1] - train[0]) // 3, train[0] + 2 * (train[1] - train[0]) // 3
     ref = _reference(blocks, t)
     assert len(ref) == 1

@@ -64,6 +64,14 @@ def _tight_limits(tmp_path: Path, *, level=(0.5, 0.8, 2.0), twist=(3.0, 5.0, 7.0
     return p
 
 
+def test_the_lazy_package_lists_what_it_loads():
+    import turnout_twin.plan as plan
+
+    assert sorted(plan.__all__) == sorted(plan._HOME)
+    for name in plan.__all__:
+        assert getattr(plan, name).__name__ == name
+
+
 # ------------------------------------------------------------------ limits as data
 
 def test_default_limits_load_with_sources():

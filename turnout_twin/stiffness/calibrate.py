@@ -235,7 +235,7 @@ class FitOutcome:
 
 def _fit(tm, sets: Sequence[Measurements], corr: Sequence[np.ndarray], theta0: np.ndarray, prior: np.ndarray,
          gap_ends: np.ndarray, s: CalibrationSettings, x_init: np.ndarray | None = None,
-         observed: np.ndarray | None = None, skip: np.ndarray | None = None) -> FitOutcome:
+         observed: np.ndarray | None = None, skip: np.ndarray | None = None, threads: int = 1) -> FitOutcome:
     """One least-squares solve. Unknowns: ln k for all ends, then g for gap_ends.
 
     ln k is bounded to a physical range, so a trial step cannot send an end to 1e-12 or
@@ -270,7 +270,7 @@ def _fit(tm, sets: Sequence[Measurements], corr: Sequence[np.ndarray], theta0: n
         res, jac = [], []
         for m, yi, wi in zip(sets, y, w):
             ln_d, jk, jg = predict(m, tm, lk, g if n_g else None, with_jacobian=with_jac,
-                                   max_active_set_iterations=s.max_active_set_iterations)
+                                   max_active_set_iterations=s.max_active_set_iterations, threads=threads)
             res.append((yi - ln_d) * wi)
             if with_jac:
                 jj = -jk * wi[:, None]
@@ -470,6 +470,9 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
     s = settings or CalibrationSettings()
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
+    # the model and the VTI release the GIL: threads for the load cases of a fit, the void
+    # tests and the dynamic correction's vehicles (the results do not depend on them)
+    threads = min(default_threads(), MAX_THREADS)
     ext, tm, channel_end = calibration_track(turnout, s.approach_m, s.departure_m)
     sets = []
     skipped = []
@@ -513,7 +516,7 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
     nfev = 0
     fit: FitOutcome | None = None
     try:
-        fit = _fit(tm, sets, corr, prior, prior, none, s, observed=observed)
+        fit = _fit(tm, sets, corr, prior, prior, none, s, observed=observed, threads=threads)
         nfev += fit.nfev
     except FitFailure as exc:
         warn(f"quasi-static fit did not complete ({exc}); the BOEF first estimate is reported")
@@ -536,7 +539,8 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
                      "quasi-static there")
                 new_corr.append(c)
         try:
-            fit_d = _fit(tm, sets, new_corr, fit.log_k, prior, none, s, x_init=fit.log_k, observed=observed, skip=cand)
+            fit_d = _fit(tm, sets, new_corr, fit.log_k, prior, none, s, x_init=fit.log_k, observed=observed, skip=cand,
+                         threads=threads)
             nfev += fit_d.nfev
             fit, corr = fit_d, new_corr
         except FitFailure as exc:
@@ -545,7 +549,8 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
         cand = soft_end_flags(np.exp(fit.log_k.reshape(-1, 2)), observed, s.void_ratio, s.void_neighbours)
     if quasi_static_ok and not s.dynamic and cand.any():
         try:
-            fit = _fit(tm, sets, corr, fit.log_k, prior, none, s, x_init=fit.log_k, observed=observed, skip=cand)
+            fit = _fit(tm, sets, corr, fit.log_k, prior, none, s, x_init=fit.log_k, observed=observed, skip=cand,
+                       threads=threads)
             nfev += fit.nfev
         except FitFailure as exc:
             warn(f"fit without the soft ends in their neighbours' line did not complete ({exc})")
@@ -571,17 +576,30 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
         # borrowed from another; its equivalent stiffness stays the gap-free fit's (the
         # stiffness a uniform model needs there, as [Grossoni 2019, Table 3] reports bearer 3)
         say(f"soft ends {[name(ev.end) for ev in evidence]}: testing for free play (void)")
-        for ev in evidence:
+
+        def gap_fit_of(end: int, lk_from: np.ndarray, inner: int) -> FitOutcome | FitFailure:
+            # started at (almost) no gap: the gap-free optimum, so the nested fit can only do better
+            x_start = np.concatenate([lk_from, [2.0 * s.min_void_gap_m]])
             try:
-                # started at (almost) no gap: the gap-free optimum, so the nested fit can only do better
-                x_start = np.concatenate([lk, [2.0 * s.min_void_gap_m]])
-                fg = _fit(tm, sets, corr, lk, prior, np.array([ev.end]), s, x_init=x_start, observed=observed,
-                          skip=cand)
-                nfev += fg.nfev
+                return _fit(tm, sets, corr, lk_from, prior, np.array([end]), s, x_init=x_start, observed=observed,
+                            skip=cand, threads=inner)
             except FitFailure as exc:
-                ev.reason = f"gap fit did not complete ({exc})"
+                return exc
+
+        # the tests are independent (each from the gap-free fit): side by side, in the order of
+        # the list, each fit in one thread; "joint" chains them, one after the other
+        n_tests = 1 if s.void_model == "joint" else min(len(evidence), threads)
+        outcomes: list[FitOutcome | FitFailure] = []
+        if n_tests > 1:
+            with ThreadPoolExecutor(n_tests) as pool:
+                outcomes = list(pool.map(lambda ev: gap_fit_of(ev.end, lk, 1), evidence))
+        for i, ev in enumerate(evidence):
+            fg = outcomes[i] if outcomes else gap_fit_of(ev.end, lk, threads)
+            if isinstance(fg, FitFailure):
+                ev.reason = f"gap fit did not complete ({fg})"
                 warn(f"void test of {name(ev.end)}: {ev.reason}; reported as soft")
                 continue
+            nfev += fg.nfev
             ev.delta_chi2 = float(2.0 * (fit.cost - fg.cost))
             b, side = divmod(ev.end, 2)
             ev.gap_m, ev.gap_std_m = float(fg.gap_m[b, side]), float(fg.gap_std_m[b, side])

@@ -248,8 +248,10 @@ def group_by_consist(passages: Sequence[PassageData]) -> list[list[PassageData]]
 
 
 def predict(m: Measurements, track, log_k: np.ndarray, gap: np.ndarray | None = None, *,
-            with_jacobian: bool = True, max_active_set_iterations: int | None = None):
+            with_jacobian: bool = True, max_active_set_iterations: int | None = None, threads: int = 1):
     """ln d predicted by the quasi-static model, and d ln d / d ln k, d ln d / d g.
+
+    ``threads``: the model's load cases split over threads (the same numbers).
 
     Returns (ln_d (m,), J_k (m, n*2) or None, J_g (m, n*2) or None).
     """
@@ -259,7 +261,7 @@ def predict(m: Measurements, track, log_k: np.ndarray, gap: np.ndarray | None = 
     r = observed_response(track, m.wheel_x_m, m.wheel_load_n, m.observe, m.wheel_side, trackbed_stiffness_n_per_m=k,
                           void_gap_m=gap, with_sensitivity=with_jacobian,
                           max_iterations=MAX_ACTIVE_SET_ITERATIONS if max_active_set_iterations is None
-                          else max_active_set_iterations)
+                          else max_active_set_iterations, threads=threads)
     z = r.displacement_m
     pk = m.peak_cases[np.arange(len(m.ends)), np.argmax(z[m.peak_cases], axis=1)]
     tr = m.trough_cases[np.arange(len(m.ends)), np.argmin(z[m.trough_cases], axis=1)]
@@ -271,7 +273,7 @@ def predict(m: Measurements, track, log_k: np.ndarray, gap: np.ndarray | None = 
     if not with_jacobian:
         return ln_d, None, None
     n2 = track.tb_k.size
-    assert r.d_log_stiffness is not None and r.d_gap is not None   # asked for with the sensitivity
-    jk = (r.d_log_stiffness.reshape(-1, n2)[pk] - r.d_log_stiffness.reshape(-1, n2)[tr]) / d[:, None]
-    jg = (r.d_gap.reshape(-1, n2)[pk] - r.d_gap.reshape(-1, n2)[tr]) / d[:, None]
+    (kp, gp), (kt, gt) = r.sensitivity(pk), r.sensitivity(tr)
+    jk = (kp.reshape(-1, n2) - kt.reshape(-1, n2)) / d[:, None]
+    jg = (gp.reshape(-1, n2) - gt.reshape(-1, n2)) / d[:, None]
     return ln_d, jk, jg

@@ -3,7 +3,8 @@
 Storage is the lower band: ``A[i, d] = K[i, i - d]`` for ``d = 0..b`` (``b`` the
 half-bandwidth), zero where ``i - d < 0``. The track matrices have b of 6 to 8
 with the node ordering of :mod:`turnout_twin.vti.track`, so a factorisation costs
-O(n b^2) and a solve O(n b): both are cheap enough to redo per static call.
+O(n b^2) and a solve O(n b): both are cheap enough to redo per static call. They
+release the GIL, so the independent fits of a calibration run in threads.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def band_cholesky(a: np.ndarray) -> np.ndarray:
     """Cholesky factor L (same lower-band storage) of an SPD banded matrix.
 
@@ -45,7 +46,7 @@ def band_cholesky(a: np.ndarray) -> np.ndarray:
     return low
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def band_solve_inplace(low: np.ndarray, x: np.ndarray) -> None:
     """Solve (L L^T) y = x in place with the factor of :func:`band_cholesky`."""
     n, bp1 = low.shape
@@ -62,7 +63,7 @@ def band_solve_inplace(low: np.ndarray, x: np.ndarray) -> None:
         x[i] = s * low[i, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _solve_many(low: np.ndarray, up: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     n, m = rhs.shape
     out = np.empty((n, m))
@@ -85,7 +86,7 @@ def band_solve_many(low: np.ndarray, rhs: np.ndarray, up: np.ndarray | None = No
     return _solve_many(low, band_upper(low) if up is None else up, rhs)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _solve_many_generic(low: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     n, m = rhs.shape
     out = np.empty((n, m))
@@ -129,7 +130,7 @@ def band_upper(low: np.ndarray) -> np.ndarray:
     return up
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def band_solve6(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
     """In-place solve for half-bandwidth 6 with the last six unknowns held in
     registers: about 4x faster than the generic loop (the sweep is latency-bound)."""
@@ -150,7 +151,46 @@ def band_solve6(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
         x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
+def _unit_columns6(low: np.ndarray, up: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    n = low.shape[0]
+    m = rows.size
+    out = np.empty((n, m))
+    x = np.empty(n)
+    for j in range(m):
+        r = rows[j]
+        # L y = e_r: y is exactly zero above r, so the forward sweep starts there
+        x[:r] = 0.0
+        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
+        for i in range(r, n):
+            s = (1.0 if i == r else 0.0) - low[i, 6] * x6 - low[i, 5] * x5 - low[i, 4] * x4 - low[i, 3] * x3
+            s -= low[i, 2] * x2
+            s -= low[i, 1] * x1
+            xn = s * low[i, 0]
+            x[i] = xn
+            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
+        for i in range(n - 1, -1, -1):
+            s = x[i] - up[i, 6] * x6 - up[i, 5] * x5 - up[i, 4] * x4 - up[i, 3] * x3 - up[i, 2] * x2
+            s -= up[i, 1] * x1
+            xn = s * up[i, 0]
+            out[i, j] = xn
+            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+    return out
+
+
+def band_inverse_columns(low: np.ndarray, rows: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
+    """Columns ``rows`` of K^-1, (n, len(rows)): the solves for unit vectors, each forward
+    sweep started at its unit's row (the same numbers as :func:`band_solve_many`)."""
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    if low.shape[1] != 7:
+        rhs = np.zeros((low.shape[0], rows.size))
+        rhs[rows, np.arange(rows.size)] = 1.0
+        return _solve_many_generic(low, rhs)
+    return _unit_columns6(low, band_upper(low) if up is None else up, rows)
+
+
+@njit(cache=True, nogil=True)
 def band_solve_fast(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
     """Solve in place, using :func:`band_solve6` when the half-bandwidth is 6."""
     if low.shape[1] == 7:
@@ -170,7 +210,7 @@ def band_full(a: np.ndarray) -> np.ndarray:
     return f
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def band_full_matvec(f: np.ndarray, xp: np.ndarray, y: np.ndarray) -> None:
     """y = K x with ``f`` from :func:`band_full` and x padded by b zeros on both sides."""
     n, w = f.shape

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from .banded import band_cholesky, band_solve_many, band_upper
+from .banded import band_cholesky, band_inverse_columns, band_solve_many, band_upper
 from .errors import SolverError
 from turnout_twin.constants import SIDES
 
@@ -306,12 +306,38 @@ def static_envelope(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray,
 
 @dataclass(frozen=True)
 class ObservedResponse:
-    """One observed bearer-end displacement per load case, with its sensitivities."""
+    """One observed bearer-end displacement per load case, with its sensitivities.
+
+    The sensitivities are formed for the cases asked for (:meth:`sensitivity`): a
+    calibration uses the few cases at each measured peak and trough of thousands.
+    """
 
     displacement_m: np.ndarray          # (cases,) z at the observed end, down positive
-    d_log_stiffness: np.ndarray | None  # (cases, n, 2) dz / d ln k_tb
-    d_gap: np.ndarray | None            # (cases, n, 2) dz / d g (void gap), m per m
     closed: np.ndarray                  # (cases, n, 2) trackbed state per case
+    end_displacement_m: np.ndarray | None = None   # (cases, 2n) every end's z in the case's state
+    # what the adjoints need (with the sensitivity): the reference inverse at the ends, the
+    # observed end per case, the trackbed the cases were solved with (flat, 2n)
+    _ends_inverse: np.ndarray | None = None
+    _observe: np.ndarray | None = None
+    _trackbed: tuple[np.ndarray, ...] | None = None   # (k, gap, preload, reference state)
+
+    def sensitivity(self, cases: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(dz / d ln k_tb, dz / d g), each (len(cases), n, 2); every case when None.
+
+        Raises:
+            ValueError: the response was solved without its sensitivity.
+        """
+        if self.end_displacement_m is None or self._ends_inverse is None or self._observe is None \
+                or self._trackbed is None:
+            raise ValueError("observed_response(..., with_sensitivity=False) has no sensitivity")
+        sel = np.arange(self.displacement_m.size) if cases is None else np.asarray(cases, np.int64)
+        closed = np.ascontiguousarray(self.closed.reshape(self.closed.shape[0], -1)[sel])
+        k, gap, pre, ref = self._trackbed
+        lam = _adjoints(self._ends_inverse, closed, self._observe[sel], k, gap, pre, ref)
+        jk = np.where(closed, -k * (self.end_displacement_m[sel] - gap) * lam, 0.0)
+        jg = np.where(closed, k * lam, 0.0)
+        shape = (closed.shape[0],) + self.closed.shape[1:]
+        return jk.reshape(shape), jg.reshape(shape)
 
 
 def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarray, observe: np.ndarray,
@@ -319,7 +345,8 @@ def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarra
                       trackbed_stiffness_n_per_m: np.ndarray | None = None,
                       void_gap_m: np.ndarray | None = None,
                       with_sensitivity: bool = True,
-                      max_iterations: int = MAX_ACTIVE_SET_ITERATIONS) -> ObservedResponse:
+                      max_iterations: int = MAX_ACTIVE_SET_ITERATIONS,
+                      threads: int = 1) -> ObservedResponse:
     """Static displacement of one bearer end per load case, and its gradient by adjoint.
 
     What the stiffness calibration needs: thousands of load cases (a train at the
@@ -337,6 +364,8 @@ def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarra
         wheel_x_m, wheel_load_n: (cases, w) wheel positions and loads.
         observe: (cases,) flat index b * 2 + side of the observed end.
         void_gap_m: (n, 2) override of the void gaps.
+        threads: the solves and the cases split over this many threads (the kernels release
+            the GIL); the numbers do not depend on it.
     Raises:
         SolverError: a case's active set does not settle.
     """
@@ -360,26 +389,39 @@ def observed_response(track: Any, wheel_x_m: np.ndarray, wheel_load_n: np.ndarra
     ref = (tm.gap <= 0.0).ravel()
     fac = _factor(tm, ref.reshape(nb, 2), tb_k)
     # C = K_ref^-1 at the bearer ends (every DOF x every end); G its bearer-end block (symmetric)
-    cols = np.zeros((tm.n_dof, 2 * nb))
-    cols[bd, np.arange(2 * nb)] = 1.0
-    C = _solve(fac, cols)
+    chunks = _chunked(lambda a, b: band_inverse_columns(fac[0], bd[a:b], fac[1]), 2 * nb, threads)
+    C = chunks[0] if len(chunks) == 1 else np.hstack(chunks)
     G = np.ascontiguousarray(C[bd])
     # every case's reference response at the ends, (K^-1 f)[ends] = C^T f: f has only the few
     # DOFs of its wheels, so a sparse product instead of one banded solve per case (thousands)
     loads = _case_loads(tm, x2, p2, side)
-    extra_ref = np.where(ref, k * gap, pre)
-    Z0 = np.ascontiguousarray(loads @ C + (G @ extra_ref)[None, :])            # (cases, 2n)
-    z, lam, closed_all, zc_all, ok = _cases_kernel(G, Z0, obs, k, gap, pre, ref, int(max_iterations),
-                                                   bool(with_sensitivity))
-    if not ok:
+    offset = G @ np.where(ref, k * gap, pre)
+
+    def cases(a: int, b: int):
+        z0 = _loads_times(loads.indptr[a:b + 1], loads.indices, loads.data, C, offset)   # (cases, 2n)
+        return _cases_kernel(G, z0, obs[a:b], k, gap, pre, ref, int(max_iterations), bool(with_sensitivity))
+
+    parts = _chunked(cases, nc, threads)
+    if not all(p[3] for p in parts):
         raise SolverError(f"{tm.name}: bilinear trackbed active set did not settle "
                           f"in {int(max_iterations)} iterations")
+    z, closed_all, zc_all = parts[0][:3] if len(parts) == 1 else (
+        np.concatenate([p[i] for p in parts]) for i in range(3))
     shape = (nc, nb, 2)
     if not with_sensitivity:
-        return ObservedResponse(z, None, None, closed_all.reshape(shape))
-    jk = np.where(closed_all, -k * (zc_all - gap) * lam, 0.0)
-    jg = np.where(closed_all, k * lam, 0.0)
-    return ObservedResponse(z, jk.reshape(shape), jg.reshape(shape), closed_all.reshape(shape))
+        return ObservedResponse(z, closed_all.reshape(shape))
+    return ObservedResponse(z, closed_all.reshape(shape), zc_all, G, obs, (k, gap, pre, ref))
+
+
+def _chunked(fn, n: int, threads: int) -> list:
+    """[fn(a, b)] over consecutive chunks of range(n), one per thread (in threads when > 1)."""
+    parts = max(1, min(int(threads), n))
+    edges = [n * i // parts for i in range(parts + 1)]
+    if parts == 1:
+        return [fn(0, n)]
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(parts, thread_name_prefix="static") as pool:
+        return list(pool.map(fn, edges[:-1], edges[1:]))
 
 
 #: load matrices kept per track geometry: a calibration evaluates the same load cases at every step
@@ -403,17 +445,35 @@ def _case_loads(tm: TrackModel, x2: np.ndarray, p2: np.ndarray, side: np.ndarray
     return loads
 
 
-@njit(cache=True)
-def _cases_kernel(G, Z0, obs, k, gap, pre, ref, max_iter, with_lam):
+@njit(cache=True, nogil=True)
+def _loads_times(indptr, indices, data, C, offset):
+    """(sparse loads, CSR) @ C + offset on every row; the GIL released, unlike scipy's product."""
+    nc = indptr.size - 1
+    m = C.shape[1]
+    out = np.empty((nc, m))
+    for c in range(nc):
+        row = out[c]
+        row[:] = 0.0
+        for q in range(indptr[c], indptr[c + 1]):   # scipy's order of summation: the same numbers
+            v = data[q]
+            src = C[indices[q]]
+            for j in range(m):
+                row[j] += v * src[j]
+        for j in range(m):
+            row[j] += offset[j]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _cases_kernel(G, Z0, obs, k, gap, pre, ref, max_iter, with_all):
     """Active-set iteration of every case by Woodbury updates of the reference inverse.
 
-    Returns the observed displacement of each case, its adjoint and every end's displacement
-    in its settled state (these two only with ``with_lam``), the states, and whether all settled.
+    Returns the observed displacement of each case, its settled state, every end's
+    displacement in it (only with ``with_all``), and whether all settled.
     """
     nc, n2 = Z0.shape
     z = np.empty(nc)
-    lam = np.zeros((nc, n2)) if with_lam else np.zeros((1, 1))
-    zall = np.empty((nc, n2)) if with_lam else np.zeros((1, 1))
+    zall = np.empty((nc, n2)) if with_all else np.zeros((1, 1))
     closed_all = np.empty((nc, n2), np.bool_)
     for c in range(nc):
         closed = ref.copy()
@@ -438,16 +498,25 @@ def _cases_kernel(G, Z0, obs, k, gap, pre, ref, max_iter, with_lam):
             closed = new
             zc = _woodbury_nb(G, Z0[c], closed, ref, k, gap, pre, False)
         if not settled:
-            return z, lam, closed_all, zall, False
+            return z, closed_all, zall, False
         closed_all[c] = closed
         z[c] = zc[obs[c]]
-        if with_lam:
+        if with_all:
             zall[c] = zc
-            lam[c] = _woodbury_nb(G, G[:, obs[c]].copy(), closed, ref, k, gap, pre, True)
-    return z, lam, closed_all, zall, True
+    return z, closed_all, zall, True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
+def _adjoints(G, closed_all, obs, k, gap, pre, ref):
+    """lambda = K_case^-1 e_obs of each case in its settled state (rows of ``closed_all``)."""
+    nc, n2 = closed_all.shape
+    lam = np.empty((nc, n2))
+    for c in range(nc):
+        lam[c] = _woodbury_nb(G, G[:, obs[c]].copy(), closed_all[c], ref, k, gap, pre, True)
+    return lam
+
+
+@njit(cache=True, nogil=True)
 def _woodbury_nb(G, y_ref, closed, ref, k, gap, pre, is_column):
     n2 = y_ref.size
     m = 0

@@ -33,8 +33,9 @@ class BogieResponse:
         return cls(lead, result.bearer_displacement_m, tuple(result.bearer_ids), float(result.speed_kmh) / 3.6,
                    float(result.peak_contact_force_lp250_n))
 
-    def band_limited(self, cutoff_hz: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(D, dD/dx, d2D/dx2), zero-phase low-passed at cutoff_hz (time at this bogie's speed).
+    def band_limited(self, cutoff_hz: float | None, max_order: int = 2) -> tuple[np.ndarray, ...]:
+        """(D, dD/dx, d2D/dx2) up to ``max_order``, zero-phase low-passed at cutoff_hz (time at
+        this bogie's speed).
 
         Derivatives are taken on the fine record grid: a logger's rates come from the
         continuous motion, not from differences of its own samples.
@@ -44,9 +45,10 @@ class BogieResponse:
         if cutoff_hz is not None and cutoff_hz < 0.45 * fs_rec:
             sos = _signal.butter(4, cutoff_hz, fs=fs_rec, output="sos")
             disp = _signal.sosfiltfilt(sos, disp, axis=0)
-        d1 = np.gradient(disp, self.lead_x_m, axis=0)
-        d2 = np.gradient(d1, self.lead_x_m, axis=0)
-        return disp, d1, d2
+        out = [disp]
+        for _ in range(max_order):
+            out.append(np.gradient(out[-1], self.lead_x_m, axis=0))
+        return tuple(out)
 
 
 def train_motion(responses: Mapping[str, BogieResponse], vehicle_names: Sequence[str],
@@ -65,7 +67,7 @@ def train_motion(responses: Mapping[str, BogieResponse], vehicle_names: Sequence
         (len(orders), len(ends), N).
     """
     out = np.zeros((len(orders), len(ends), np.size(front_x_m)))
-    bands = {name: r.band_limited(cutoff_hz) for name, r in responses.items()}
+    bands = {name: r.band_limited(cutoff_hz, max(orders)) for name, r in responses.items()}
     for v_idx, name in enumerate(vehicle_names):
         r = responses[name]
         d = bands[name]
