@@ -200,22 +200,27 @@ def band_solve_fast(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
 
 
 def band_full(a: np.ndarray) -> np.ndarray:
-    """Full-row band storage (n, 2b+1), ``F[i, b + d] = K[i, i + d]``, for fast products."""
+    """Full band storage by diagonals (2b+1, n), ``F[b + d, i] = K[i, i + d]``, for fast products."""
     n, bp1 = a.shape
     b = bp1 - 1
-    f = np.zeros((n, 2 * b + 1))
+    f = np.zeros((2 * b + 1, n))
     for d in range(bp1):
-        f[d:, b - d] = a[d:, d]          # K[i, i-d]
-        f[: n - d, b + d] = a[d:, d]     # K[i, i+d] = K[i+d, i]
+        f[b - d, d:] = a[d:, d]          # K[i, i-d]
+        f[b + d, : n - d] = a[d:, d]     # K[i, i+d] = K[i+d, i]
     return f
 
 
 @njit(cache=True, nogil=True)
 def band_full_matvec(f: np.ndarray, xp: np.ndarray, y: np.ndarray) -> None:
-    """y = K x with ``f`` from :func:`band_full` and x padded by b zeros on both sides."""
-    n, w = f.shape
+    """y = K x with ``f`` from :func:`band_full` and x padded by b zeros on both sides.
+
+    Diagonal by diagonal: the inner loop runs along the rows and vectorises, where a row's
+    dot product is one chain of dependent adds; each y[i] sums its terms in the same order.
+    """
+    w, n = f.shape
     for i in range(n):
-        s = 0.0
-        for d in range(w):
-            s += f[i, d] * xp[i + d]
-        y[i] = s
+        y[i] = 0.0
+    for d in range(w):
+        fd = f[d]
+        for i in range(n):
+            y[i] += fd[i] * xp[i + d]

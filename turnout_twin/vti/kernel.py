@@ -182,7 +182,7 @@ def run_passage(low, up, m_full, pi, pj, pc, tbd, tbc, gw, w,
     a2 = 4.0 / dt
     u = u0.copy(); v = np.zeros(n); a = np.zeros(n)
     zv = zv0.copy(); vv = np.zeros(7); av = np.zeros(7)
-    hb = (m_full.shape[1] - 1) // 2
+    hb = (m_full.shape[0] - 1) // 2
     y = np.zeros(n); t1 = np.zeros(n + 2 * hb); t2 = np.zeros(n); un = np.zeros(n)
     yv = np.zeros(7); rv = np.zeros(7)
     f = f0.copy()
