@@ -24,6 +24,7 @@ import scipy.sparse.linalg as spla
 
 from turnout_twin.config import load_turnout, load_vehicle
 from turnout_twin.vti import BogieModel, TrackModel, simulate_passage
+from turnout_twin.vti import passage as passage_module
 from turnout_twin.vti.kernel import internal_flexibility
 from turnout_twin.vti.passage import WHEEL_DOFS, WHEEL_SIDE, _damping_band, _irregularities, coupled_static
 from turnout_twin.vti.static import contact_interpolation
@@ -132,7 +133,10 @@ def plain_line_scaling(speed_kmh: float = 100.0) -> None:
             mid = 0.6 * (n - 1) / 2
             kw = dict(dt=1e-4, travel_m=(mid - v / 2, mid + v / 2))
             simulate_passage(t, vehicle, speed_kmh, **kw)              # JIT warm-up, caches
-            runs = [simulate_passage(t, vehicle, speed_kmh, **kw) for _ in range(3)]
+            runs = []
+            for _ in range(3):
+                passage_module._FACTORS.clear()
+                runs.append(simulate_passage(t, vehicle, speed_kmh, **kw))
             best = min(runs, key=lambda r: r.wall_time_s)
             walls[n] = best.wall_time_s
             print(f"plain line {n} bearers: {best.dofs} DOFs, {best.steps} steps, wall {best.wall_time_s:.3f} s "
@@ -176,11 +180,16 @@ def main() -> None:
     xc = turnout.crossing.transition_x_m
     x_range = (xc - 11.0, xc + 11.0)              # 22 m crossing panel [Civil-Comp 2024, section 2]
     simulate_passage(turnout, vehicle, args.speed_kmh, x_range=x_range)          # JIT warm-up
-    tracemalloc.start()
-    times = []
+    times, warm = [], []
     for _ in range(5):
+        passage_module._FACTORS.clear()          # one passage from nothing: the track factorised
         res = simulate_passage(turnout, vehicle, args.speed_kmh, x_range=x_range)
         times.append(res.wall_time_s)
+        # again over the same track and dt (a forecast's mix): the factor comes from the cache
+        warm.append(simulate_passage(turnout, vehicle, args.speed_kmh, x_range=x_range).wall_time_s)
+    # memory in a run of its own: tracing every allocation slows the timed runs by up to 40 %
+    tracemalloc.start()
+    simulate_passage(turnout, vehicle, args.speed_kmh, x_range=x_range)
     _, peak_py = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -190,6 +199,7 @@ def main() -> None:
     print(f"twin:      wall {wall:.4f} s per passage (best of 5, median {np.median(times):.4f} s; "
           f"time loop {res.info['loop_time_s']:.4f} s), steps {res.steps}, dt {res.dt:.2e} s, DOFs {res.dofs}, "
           f"{wall / res.steps * 1e6:.1f} us/step")
+    print(f"           {min(warm):.4f} s (best of 5) for a passage over a track already factorised at this dt")
     print(f"           peak Q {res.peak_contact_force_n / 1e3:.2f} kN raw, {res.peak_contact_force_lp250_n / 1e3:.2f} kN "
           f"at 250 Hz; peak memory: Python heap {peak_py / 2 ** 20:.1f} MB (tracemalloc), process max RSS {rss_mb:.0f} MB")
 

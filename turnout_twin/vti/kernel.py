@@ -20,6 +20,46 @@ from .banded import band_full_matvec, band_solve_fast
 
 
 @njit(cache=True, nogil=True)
+def _influence_window6(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarray, float]:
+    """:func:`influence_window` for half-bandwidth 6, the last six unknowns held in registers
+    (the sweeps of :func:`band_solve6`, in its order of summation): about 4x faster."""
+    n = low.shape[0]
+    wide = min(n - 1, 2 * w + 12)
+    gw = np.zeros((n, 2 * w + 1))
+    col = np.zeros(n)
+    tail = 0.0
+    for j in range(n):
+        lo = max(0, j - wide)
+        hi = min(n, j + wide + 1)
+        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
+        for i in range(j, hi):
+            s = (1.0 if i == j else 0.0) - low[i, 6] * x6 - low[i, 5] * x5 - low[i, 4] * x4 - low[i, 3] * x3
+            s -= low[i, 2] * x2
+            s -= low[i, 1] * x1
+            xn = s * low[i, 0]
+            col[i] = xn
+            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
+        for i in range(hi - 1, lo - 1, -1):
+            s = (col[i] if i >= j else 0.0) - up[i, 6] * x6 - up[i, 5] * x5 - up[i, 4] * x4 - up[i, 3] * x3
+            s -= up[i, 2] * x2
+            s -= up[i, 1] * x1
+            xn = s * up[i, 0]
+            col[i] = xn
+            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+        d = abs(col[j])
+        for i in range(lo, hi):
+            off = i - j
+            if off >= -w and off <= w:
+                gw[j, off + w] = col[i]
+            else:
+                r = abs(col[i]) / d
+                if r > tail:
+                    tail = r
+    return gw, tail
+
+
+@njit(cache=True, nogil=True)
 def influence_window(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarray, float]:
     """Columns of K^-1 stored in a window of +-w around the diagonal, and the
     largest |cut-off entry| relative to the column's diagonal entry.
@@ -31,6 +71,8 @@ def influence_window(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarra
     the O(n^2 b) of one full solve per column (linear in the length of track).
     """
     n, bp1 = low.shape
+    if bp1 == 7:
+        return _influence_window6(low, up, w)
     b = bp1 - 1
     wide = min(n - 1, 2 * w + 2 * b)
     gw = np.zeros((n, 2 * w + 1))

@@ -24,7 +24,10 @@ dt = 2e-4 s still keeps the 250 Hz peak within 0.05 %. ``dt`` overrides the rule
 
 from __future__ import annotations
 
+import collections
 import functools
+import hashlib
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -194,6 +197,44 @@ def coupled_static(tm: TrackModel, bogie: BogieModel, wheel_x: np.ndarray, irr: 
     raise SolverError(f"{tm.name}: static bilinear trackbed active set did not settle")
 
 
+# the factor and influence window of the last few effective matrices: a forecast step runs every
+# vehicle and dip group of its mix over one track at one dt, and the track stays the same from
+# step to step until its stiffness changes (a few MB each; a cache hit is the same arrays)
+_FACTORS: collections.OrderedDict = collections.OrderedDict()
+_FACTORS_LOCK = threading.Lock()
+_FACTORS_MAX = 4
+
+
+def _effective_factor(tm: TrackModel, keff: np.ndarray):
+    """(L, L^T rows, window half-width, windowed influence columns, cut-off tail) of K_eff."""
+    mid = int(tm.dof_w[0, tm.dof_w.shape[1] // 2])
+    mid_b = int(tm.dof_b[tm.n_bearers // 2, 0])
+    h = hashlib.blake2b(np.ascontiguousarray(keff).tobytes(), digest_size=20)
+    h.update(np.array([keff.shape[0], keff.shape[1], mid, mid_b], np.int64).tobytes())
+    key = h.digest()
+    with _FACTORS_LOCK:
+        hit = _FACTORS.get(key)
+        if hit is not None:
+            _FACTORS.move_to_end(key)
+            return hit
+    try:
+        low = band_cholesky(keff)
+    except ValueError as exc:
+        raise SolverError(f"{tm.name}: effective stiffness not positive definite") from exc
+    up = band_upper(low)
+    w = int(min(tm.n_dof - 1, 1.2 * max(column_decay(low, up, mid, INFLUENCE_TOL),
+                                        column_decay(low, up, mid_b, INFLUENCE_TOL)) + 8))
+    gw, tail = influence_window(low, up, w)
+    # shared between passages and threads: the kernels only read them (kept writable: numba
+    # compiles a read-only array as another type, and the set-up warms the cache for one)
+    out = (low, up, w, gw, float(tail))
+    with _FACTORS_LOCK:
+        _FACTORS[key] = out
+        while len(_FACTORS) > _FACTORS_MAX:
+            _FACTORS.popitem(last=False)
+    return out
+
+
 def _irregularities(tm: TrackModel, turnout: Any, wx: np.ndarray, dip: Dip | None, dip_x: float,
                     dip_side: int, wheel_trajectory: Any, settlement_m: Any) -> np.ndarray:
     irr = np.zeros_like(wx)
@@ -292,19 +333,9 @@ def simulate_passage(turnout: Any, vehicle: Any, speed_kmh: float, *,
     r0 = np.where(closed0, np.where(ref, 0.0, tm.tb_k * (zb0 - tm.gap)),
                   np.where(ref, -tm.preload - tm.tb_k * zb0, 0.0))
 
-    # effective matrices, factorised once
+    # effective matrices, factorised once (and once for every passage over the same track at this dt)
     a0, a1 = 4.0 / dt ** 2, 2.0 / dt
-    keff = tm.stiffness_band(ref) + a0 * tm.m_band + a1 * _damping_band(tm)
-    try:
-        low = band_cholesky(keff)
-    except ValueError as exc:
-        raise SolverError(f"{tm.name}: effective stiffness not positive definite") from exc
-    up = band_upper(low)
-    mid = int(tm.dof_w[0, tm.dof_w.shape[1] // 2])
-    w = int(min(tm.n_dof - 1, 1.2 * max(column_decay(low, up, mid, INFLUENCE_TOL),
-                                        column_decay(low, up, int(tm.dof_b[tm.n_bearers // 2, 0]),
-                                                     INFLUENCE_TOL)) + 8))
-    gw, tail = influence_window(low, up, w)
+    low, up, w, gw, tail = _effective_factor(tm, tm.stiffness_band(ref) + a0 * tm.m_band + a1 * _damping_band(tm))
     hv = np.linalg.inv(bogie.stiffness + a0 * bogie.mass + a1 * bogie.damping)
 
     pi, pj, pc, tbd, tbc = tm.damping_pairs()
