@@ -21,7 +21,26 @@ import time
 from turnout_twin.config import load_traffic, load_turnout
 from turnout_twin.plan import PlanSettings, load_scenario, run_plan
 from turnout_twin.plan.cli import format_table
+from turnout_twin.plan import planner
 from turnout_twin.plan.planner import compare
+
+
+def _timed(name: str, *args):
+    """A plan job run by name in its worker, with its own wall time."""
+    t0 = time.perf_counter()
+    out = getattr(planner, name)(*args)
+    return out, name, time.perf_counter() - t0
+
+
+def _timing_jobs(report: list):
+    """planner._run_jobs that also records each job's wall time (the work the processes share)."""
+    run = planner._run_jobs
+
+    def jobs_timed(jobs, workers):
+        res = run([(_timed, (fn.__name__, *args)) for fn, args in jobs], workers)
+        report.extend((name, wall) for _, name, wall in res)
+        return [out for out, _, _ in res]
+    return jobs_timed
 
 
 def main() -> None:
@@ -35,10 +54,15 @@ def main() -> None:
     a = ap.parse_args()
     t, tr = load_turnout(a.turnout), load_traffic(a.traffic)
     print(f"cores: {os.cpu_count()}, load {os.getloadavg()[0]:.2f}")
+    jobs: list = []
+    planner._run_jobs = _timing_jobs(jobs)
     t0 = time.perf_counter()
     doc = run_plan(t, tr, settings=PlanSettings(years=a.years, samples=a.samples, dip_groups=a.dip_groups,
                                                      start_date=dt.date(2027, 1, 1)))
     wall = time.perf_counter() - t0
+    work = sum(w for _, w in jobs)
+    print("jobs: " + ", ".join(f"{name.strip('_')} {w:.1f} s" for name, w in jobs)
+          + f"; {work:.1f} s of work, {work / wall:.2f} processes busy on average")
     print(f"plan: {t.name} / {tr.name}, {a.years:g} years = {doc['horizon_mgt']:.1f} MGT, {a.samples} samples, "
           f"{a.dip_groups} dip groups: "
           f"{wall:.1f} s (target <= 60 s), {doc['steps']} nominal regime steps, {doc['passages']} VTI passages")
