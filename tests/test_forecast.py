@@ -227,6 +227,47 @@ def test_forecast_time_step_is_accurate(turnout, vehicle, speed, dip):
     assert np.max(np.abs(fast.bearer_max_force_n - ref.bearer_max_force_n)) < 5e-3 * ref.bearer_max_force_n.max()
 
 
+@pytest.mark.parametrize("turnout, vehicle, speed, dip", [
+    ("se_60e1_760_1in15", "manchester_coach", 100.0, (2.6e-3, 0.5)),
+    ("at_60e1_500_1in12", "er20_loco", 130.0, (3.0e-3, 0.6)),
+    ("uk_56e1_1in13_usp", "manchester_coach", 100.0, (2.0e-3, 0.5)),
+])
+def test_forecast_mesh_is_accurate(turnout, vehicle, speed, dip):
+    """The forecast's panel (ELEMENTS_PER_BAY rail elements per bay) against 4 per bay, at the
+    forecast's dt: the outputs the damage models take (250 Hz peak, loaded bearers' forces)."""
+    from turnout_twin.forecast.loop import ELEMENTS_PER_BAY, MARGIN_M
+    assert ELEMENTS_PER_BAY < 4
+    t = load_turnout(turnout)
+    xr = crossing_panel_x_range(t)
+    out = {}
+    for epb in (4, ELEMENTS_PER_BAY):
+        tm = TrackModel.from_turnout(t, x_range=xr, elements_per_bay=epb)
+        b = BogieModel.from_vehicle(load_vehicle(vehicle), half_gauge_m=tm.half_gauge)
+        out[epb] = simulate_passage(t, b, speed, dip=dip, track=tm, dt=2e-4)
+    fine, coarse = out[4], out[ELEMENTS_PER_BAY]
+    assert coarse.dofs < 0.7 * fine.dofs
+    x = fine.bearer_x_m
+    li = (x >= x[0] + MARGIN_M - 1e-9) & (x <= x[-1] - MARGIN_M + 1e-9)
+    assert coarse.peak_contact_force_lp250_n == pytest.approx(fine.peak_contact_force_lp250_n, rel=5e-3)
+    err = np.max(np.abs(coarse.bearer_max_force_n[li] - fine.bearer_max_force_n[li]))
+    assert err < 5e-3 * fine.bearer_max_force_n[li].max()
+
+
+def test_forecast_on_the_coarse_panel_matches_the_fine_one():
+    """End to end, the [Civil-Comp 2024] 26-month case: settlement, crossing change and Q within 0.5 %
+    (measured 0.06-0.10 %)."""
+    t, tr = load_turnout("at_60e1_500_1in12"), load_traffic("er20_vienna")
+    to = 26 / 12 * tr.mgt_per_year
+    fine = forecast(t, tr, to, elements_per_bay=4)
+    coarse = forecast(t, tr, to)
+    s = fine.settlement_m[-1]
+    assert np.max(np.abs(coarse.settlement_m[-1] - s)) < 5e-3 * s.max()
+    assert coarse.crossing_change_m[-1] == pytest.approx(fine.crossing_change_m[-1], rel=5e-3)
+    assert coarse.peak_contact_force_n[-1] == pytest.approx(fine.peak_contact_force_n[-1], rel=5e-3)
+    with pytest.raises(ConfigError, match="elements_per_bay must be >= 1"):
+        forecast(t, tr, 0.1, elements_per_bay=0)
+
+
 def test_forecast_errors():
     t, tr = load_turnout("at_60e1_500_1in12"), load_traffic("er20_vienna")
     with pytest.raises(ConfigError, match="to_mgt must be greater"):

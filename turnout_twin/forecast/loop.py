@@ -58,6 +58,10 @@ __all__ = ["forecast", "ForecastCancelled", "ForecastResult", "StepLoads", "pass
 DAYS_PER_YEAR = 365.25        # calendar days per year (traffic: days_per_year operating days in it)
 MARGIN_M = 3.0                # run-in margin of simulate_passage (wheels never reach the first/last 3 m)
 DT_FORECAST_S = 2e-4          # vti/README.md: 250 Hz peak within 0.05 % (ER20); checked in tests
+# rail elements per bay of the panel the passages run on: against 4, the 250 Hz peak and the loaded
+# bearers' forces move by at most 0.16 % in the tests' cases (test_forecast_mesh_is_accurate), and a
+# passage costs 1.5-2x less; the structural loads keep the finer panel (moments along the rail)
+ELEMENTS_PER_BAY = 2
 DIP_SIDE = "6ft"              # the crossing rail of the bundled turnouts (vti/README.md caveat)
 _DIP_SIDE_WHEELS = {"6ft": (1, 3), "cess": (0, 2), "both": (0, 1, 2, 3)}
 _GH3 = ((-np.sqrt(3.0), 1 / 6), (0.0, 2 / 3), (np.sqrt(3.0), 1 / 6))   # Gauss-Hermite, 3 points
@@ -337,6 +341,7 @@ class _Context:
         self.q_wheels = list(_DIP_SIDE_WHEELS[DIP_SIDE])
         self.evolve_crossing, self.structural, self.stop, self.rate_factor = True, False, None, None
         self.evolve_voids = False
+        self.elements_per_bay = ELEMENTS_PER_BAY
         self.pool = None   # threads for the passages of the mix (forecast(): one sample at a time)
 
     def bogie(self, name: str, half_gauge: float) -> BogieModel:
@@ -347,7 +352,7 @@ class _Context:
 
 def _panel(ctx: _Context, stiffness: np.ndarray, voids: np.ndarray):
     t = ctx.turnout.with_trackbed(stiffness_n_per_m=stiffness, void_gap_m=voids)
-    tm = TrackModel.from_turnout(t, x_range=ctx.x_range)
+    tm = TrackModel.from_turnout(t, x_range=ctx.x_range, elements_per_bay=ctx.elements_per_bay)
     idx = np.array([ctx.turnout.bearer_index(b) for b in tm.bearer_ids])
     x = tm.bearer_x
     loaded = (x >= x[0] + MARGIN_M - 1e-9) & (x <= x[-1] - MARGIN_M + 1e-9)
@@ -409,7 +414,8 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
         for m in ctx.mix:
             ctx.bogie(m.vehicle, tm.half_gauge)
         c = ctx.turnout.crossing
-        ps = PanelStructure(tm, {m.vehicle: ctx.bogies[m.vehicle] for m in ctx.mix}, loaded,
+        ps = PanelStructure(TrackModel.from_turnout(t, x_range=ctx.x_range),
+                            {m.vehicle: ctx.bogies[m.vehicle] for m in ctx.mix}, loaded,
                             None if c is None else float(c.transition_x_m), dip_side=1 if DIP_SIDE == "6ft" else 0)
         wheel_static = max(ctx.bogies[m.vehicle].nominal_wheel_load_n for m in ctx.mix)
     st = state.copy()
@@ -493,7 +499,8 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
              dt: float | None = DT_FORECAST_S, speed_points: int = 1, dip_groups: int | None = None,
              checkpoints_mgt: tuple[float, ...] = (), evolve_crossing: bool = True, structural: bool = False,
              stop: Any = None, rate_factor: Any = None, evolve_voids: bool = False,
-             threads: int | None = None, cancel: Any = None) -> ForecastResult:
+             threads: int | None = None, cancel: Any = None,
+             elements_per_bay: int = ELEMENTS_PER_BAY) -> ForecastResult:
     """Forecast settlement and crossing change from ``state`` (default: new) to ``to_mgt``.
 
     Args:
@@ -524,6 +531,7 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
             at most MAX_THREADS), or with one sample the passages of the mix at each step; the result
             is the same whatever the number. ``stop`` and ``rate_factor`` are then called from
             the sample threads.
+        elements_per_bay: rail elements per bay of the VTI panel (the structural loads use 4).
         cancel: a ``threading.Event``; once set, every sample ends after its current step and
             samples not yet started do not start (a node that stops does not wait for a pool
             of samples to drain).
@@ -553,6 +561,9 @@ def forecast(turnout: Any, traffic: Any, to_mgt: float, *, state: ForecastState 
     ctx.structural, ctx.stop, ctx.rate_factor = bool(structural), stop, rate_factor
     ctx.evolve_voids = bool(evolve_voids)
     ctx.cancel = cancel
+    if int(elements_per_bay) < 1:
+        raise ConfigError(f"elements_per_bay must be >= 1, got {elements_per_bay!r}")
+    ctx.elements_per_bay = int(elements_per_bay)
     prog = ForecastProgress(turnout.name, to_mgt - state.mgt, samples, enabled=progress)
     rng = np.random.default_rng(seed)
     draws = []
