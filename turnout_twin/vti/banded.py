@@ -131,24 +131,36 @@ def band_upper(low: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def band_solve6(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
-    """In-place solve for half-bandwidth 6 with the last six unknowns held in
-    registers: about 4x faster than the generic loop (the sweep is latency-bound)."""
-    n = x.size
+def forward6(low: np.ndarray, x: np.ndarray, start: int, stop: int) -> None:
+    """Rows start..stop-1 of L z = x in place, half-bandwidth 6, the unknowns above ``start``
+    taken as zero; the last six unknowns are held in registers (the sweep is latency-bound)."""
     x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
-    for i in range(n):
+    for i in range(start, stop):
         s = x[i] - low[i, 6] * x6 - low[i, 5] * x5 - low[i, 4] * x4 - low[i, 3] * x3 - low[i, 2] * x2
         s -= low[i, 1] * x1
         xn = s * low[i, 0]
         x[i] = xn
         x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+
+
+@njit(cache=True, nogil=True)
+def backward6(up: np.ndarray, x: np.ndarray, start: int, stop: int) -> None:
+    """Rows stop-1 down to start of L^T y = x in place, the unknowns from ``stop`` on taken as zero."""
     x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
-    for i in range(n - 1, -1, -1):
+    for i in range(stop - 1, start - 1, -1):
         s = x[i] - up[i, 6] * x6 - up[i, 5] * x5 - up[i, 4] * x4 - up[i, 3] * x3 - up[i, 2] * x2
         s -= up[i, 1] * x1
         xn = s * up[i, 0]
         x[i] = xn
         x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+
+
+@njit(cache=True, nogil=True)
+def band_solve6(low: np.ndarray, up: np.ndarray, x: np.ndarray) -> None:
+    """In-place solve for half-bandwidth 6 (:func:`forward6`, :func:`backward6`): about 4x
+    faster than the generic loop."""
+    forward6(low, x, 0, x.size)
+    backward6(up, x, 0, x.size)
 
 
 @njit(cache=True, nogil=True)
@@ -160,22 +172,11 @@ def _unit_columns6(low: np.ndarray, up: np.ndarray, rows: np.ndarray) -> np.ndar
     for j in range(m):
         r = rows[j]
         # L y = e_r: y is exactly zero above r, so the forward sweep starts there
-        x[:r] = 0.0
-        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
-        for i in range(r, n):
-            s = (1.0 if i == r else 0.0) - low[i, 6] * x6 - low[i, 5] * x5 - low[i, 4] * x4 - low[i, 3] * x3
-            s -= low[i, 2] * x2
-            s -= low[i, 1] * x1
-            xn = s * low[i, 0]
-            x[i] = xn
-            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
-        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
-        for i in range(n - 1, -1, -1):
-            s = x[i] - up[i, 6] * x6 - up[i, 5] * x5 - up[i, 4] * x4 - up[i, 3] * x3 - up[i, 2] * x2
-            s -= up[i, 1] * x1
-            xn = s * up[i, 0]
-            out[i, j] = xn
-            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
+        x[:] = 0.0
+        x[r] = 1.0
+        forward6(low, x, r, n)
+        backward6(up, x, 0, n)
+        out[:, j] = x
     return out
 
 

@@ -16,47 +16,23 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .banded import band_full_matvec, band_solve_fast
+from .banded import backward6, band_full_matvec, band_solve_fast, forward6
 
 
 @njit(cache=True, nogil=True)
-def _influence_window6(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarray, float]:
-    """:func:`influence_window` for half-bandwidth 6, the last six unknowns held in registers
-    (the sweeps of :func:`band_solve6`, in its order of summation): about 4x faster."""
-    n = low.shape[0]
-    wide = min(n - 1, 2 * w + 12)
-    gw = np.zeros((n, 2 * w + 1))
-    col = np.zeros(n)
-    tail = 0.0
-    for j in range(n):
-        lo = max(0, j - wide)
-        hi = min(n, j + wide + 1)
-        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
-        for i in range(j, hi):
-            s = (1.0 if i == j else 0.0) - low[i, 6] * x6 - low[i, 5] * x5 - low[i, 4] * x4 - low[i, 3] * x3
-            s -= low[i, 2] * x2
-            s -= low[i, 1] * x1
-            xn = s * low[i, 0]
-            col[i] = xn
-            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
-        x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
-        for i in range(hi - 1, lo - 1, -1):
-            s = (col[i] if i >= j else 0.0) - up[i, 6] * x6 - up[i, 5] * x5 - up[i, 4] * x4 - up[i, 3] * x3
-            s -= up[i, 2] * x2
-            s -= up[i, 1] * x1
-            xn = s * up[i, 0]
-            col[i] = xn
-            x6 = x5; x5 = x4; x4 = x3; x3 = x2; x2 = x1; x1 = xn
-        d = abs(col[j])
-        for i in range(lo, hi):
-            off = i - j
-            if off >= -w and off <= w:
-                gw[j, off + w] = col[i]
-            else:
-                r = abs(col[i]) / d
-                if r > tail:
-                    tail = r
-    return gw, tail
+def _keep_window(gw: np.ndarray, col: np.ndarray, j: int, lo: int, hi: int, w: int, tail: float) -> float:
+    """Store col[lo:hi] within +-w of j as row j of the window; the largest dropped |entry| relative
+    to the diagonal, or ``tail`` if larger."""
+    d = abs(col[j])
+    for i in range(lo, hi):
+        off = i - j
+        if off >= -w and off <= w:
+            gw[j, off + w] = col[i]
+        else:
+            r = abs(col[i]) / d
+            if r > tail:
+                tail = r
+    return tail
 
 
 @njit(cache=True, nogil=True)
@@ -71,8 +47,6 @@ def influence_window(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarra
     the O(n^2 b) of one full solve per column (linear in the length of track).
     """
     n, bp1 = low.shape
-    if bp1 == 7:
-        return _influence_window6(low, up, w)
     b = bp1 - 1
     wide = min(n - 1, 2 * w + 2 * b)
     gw = np.zeros((n, 2 * w + 1))
@@ -81,6 +55,14 @@ def influence_window(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarra
     for j in range(n):
         lo = max(0, j - wide)
         hi = min(n, j + wide + 1)
+        if b == 6:
+            # the unrolled sweeps of band_solve6 (same order of summation), about 4x faster
+            col[lo:hi] = 0.0
+            col[j] = 1.0
+            forward6(low, col, j, hi)
+            backward6(up, col, lo, hi)
+            tail = _keep_window(gw, col, j, lo, hi, w, tail)
+            continue
         # L z = e_j: z is zero above j
         for i in range(j, hi):
             acc = 1.0 if i == j else 0.0
@@ -93,15 +75,7 @@ def influence_window(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarra
             for k in range(i + 1, min(hi, i + b + 1)):
                 acc -= up[i, k - i] * col[k]
             col[i] = acc * up[i, 0]
-        d = abs(col[j])
-        for i in range(lo, hi):
-            off = i - j
-            if off >= -w and off <= w:
-                gw[j, off + w] = col[i]
-            else:
-                r = abs(col[i]) / d
-                if r > tail:
-                    tail = r
+        tail = _keep_window(gw, col, j, lo, hi, w, tail)
     return gw, tail
 
 
