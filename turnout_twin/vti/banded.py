@@ -133,7 +133,9 @@ def band_upper(low: np.ndarray) -> np.ndarray:
 @njit(cache=True, nogil=True)
 def forward6(low: np.ndarray, x: np.ndarray, start: int, stop: int) -> None:
     """Rows start..stop-1 of L z = x in place, half-bandwidth 6, the unknowns above ``start``
-    taken as zero; the last six unknowns are held in registers (the sweep is latency-bound)."""
+    taken as zero; the last six unknowns are held in registers. The sweep is bound by its loads
+    and multiply-adds, not its dependency chain: two right-hand sides in one sweep cost as much
+    as two sweeps (measured)."""
     x1 = 0.0; x2 = 0.0; x3 = 0.0; x4 = 0.0; x5 = 0.0; x6 = 0.0
     for i in range(start, stop):
         s = x[i] - low[i, 6] * x6 - low[i, 5] * x5 - low[i, 4] * x4 - low[i, 3] * x3 - low[i, 2] * x2
