@@ -279,7 +279,38 @@ def test_a_second_live_run_on_the_same_domain_is_refused_and_the_first_stops_cle
             first.kill()
     assert wait_for(lambda: all(gone(k.pid) for k in kids), 30)
     text = err.read_text()
-    assert "stopped (ingest=0, profile=0, stiffness=0, forecast=0, rerun=0)" in text and "Traceback" not in text
+    # the whole log on a failure: a node that did not stop has its stacks in it
+    assert "stopped (ingest=0, profile=0, stiffness=0, forecast=0, rerun=0)" in text and "Traceback" not in text, text
+
+
+# A node whose clean-up hangs, as a DDS teardown has under load: the watch of run_node, in its own
+# process; the hang is an Event nobody sets (for ever, or until the case's own end)
+_HANGING_CLEANUP = """
+import sys, threading
+from turnout_twin.nodes.common import CleanupWatch
+case = sys.argv[1]
+watch = CleanupWatch(0.5)
+if case != "outputs_open":
+    watch.outputs_closed()
+if case == "quick":
+    watch.done()
+    sys.exit(5)
+threading.Event().wait(None if case == "teardown_hangs" else 6.0)
+watch.done()
+sys.exit(7)
+"""
+
+
+@pytest.mark.parametrize("case, code, warned", [("quick", 5, False), ("teardown_hangs", 0, True),
+                                                ("outputs_open", 7, True)])
+def test_a_hanging_clean_up_is_reported_and_ends_once_nothing_is_left_to_write(case, code, warned):
+    p = subprocess.run([sys.executable, "-c", _HANGING_CLEANUP, case], capture_output=True, text=True, timeout=60)
+    assert p.returncode == code, p.stderr
+    assert ("warning: the clean-up has taken 0.5 s" in p.stderr) == warned, p.stderr
+    if warned:  # where it hangs: the main thread's stack, in the log
+        assert "Current thread" in p.stderr or "Thread 0x" in p.stderr, p.stderr
+    # exited without the teardown only when the outputs were closed
+    assert ("exiting without the middleware's teardown" in p.stderr) == (case == "teardown_hangs"), p.stderr
 
 
 def test_a_run_stopped_while_its_nodes_start_is_quiet(tmp_path):

@@ -122,6 +122,18 @@ class TwinNode(Node):
     def set_status(self, level: bytes, message: str) -> None:
         self._status = (level, message)
 
+    # stopping --------------------------------------------------------------------------------
+    def close_outputs(self) -> None:
+        """Flush and close what the node writes (a recording, a bag); idempotent. Called before
+        its ROS entities are destroyed: once it has returned, nothing of the node's is lost if the
+        middleware's own teardown then hangs (run_node's clean-up watch)."""
+
+    def destroy_node(self) -> None:
+        try:
+            self.close_outputs()
+        finally:
+            super().destroy_node()
+
     # workers ---------------------------------------------------------------------------------
     def start_worker(self, target: Callable[[], Any], name: str) -> threading.Thread:
         """Run `target` in a daemon thread; if it ever raises, the node is dead (worker_died).
@@ -296,12 +308,63 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         # a second Ctrl-C (or the launcher's repeat) must not interrupt the clean-up half-way
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        watch = CleanupWatch(CLEANUP_DEADLINE_S)
         failed_stop = None
         if node is not None:
             try:
+                if isinstance(node, TwinNode):
+                    node.close_outputs()
+                watch.outputs_closed()
                 node.destroy_node()
             except Exception as exc:  # noqa: BLE001 - e.g. the rerun node cannot flush to a full disk
                 failed_stop = f"error: on stop: {type(exc).__name__}: {exc}".splitlines()[0][:300]
                 _print_safely(failed_stop)
+        else:
+            watch.outputs_closed()
         rclpy.try_shutdown()
+        watch.done()
     return EXIT_FAILED if failed_stop else 0
+
+
+#: how long a node's clean-up may take before its stacks go to the log (and, with its outputs
+#: closed, it exits): under the graph runner's 15 s between SIGTERM and the next signal
+CLEANUP_DEADLINE_S = 8.0
+
+
+class CleanupWatch:
+    """Bounds a node's clean-up after its spin has ended.
+
+    A DDS participant's teardown has been seen to hang under load (both in the stiffness and in
+    the rerun node, in fresh-clone CI runs, not reproduced on demand). If the clean-up is still
+    running after `deadline_s`, every thread's stack goes to the log with a warning line; if the
+    node's outputs are already closed (TwinNode.close_outputs returned), nothing of the node's can
+    be lost any more and the process exits with 0, leaving its sockets to the
+    kernel; otherwise it keeps waiting (the graph runner's SIGKILL is the last word).
+    """
+
+    def __init__(self, deadline_s: float) -> None:
+        self._closed = threading.Event()
+        self._done = threading.Event()
+        self._deadline_s = deadline_s
+        threading.Thread(target=self._watch, name="cleanup-watch", daemon=True).start()
+
+    def outputs_closed(self) -> None:
+        self._closed.set()
+
+    def done(self) -> None:
+        self._done.set()
+
+    def _watch(self) -> None:
+        if self._done.wait(self._deadline_s):
+            return
+        stage = "after the node's outputs were closed" if self._closed.is_set() else "closing the node's outputs"
+        _print_safely(f"warning: the clean-up has taken {self._deadline_s:g} s, stuck {stage}; every thread's "
+                      "stack follows")
+        try:
+            faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        except (OSError, ValueError):
+            pass
+        if self._closed.is_set() and not self._done.is_set():
+            _print_safely("warning: nothing of the node's is left to write: exiting without the middleware's "
+                          "teardown")
+            os._exit(0)

@@ -104,13 +104,10 @@ class RecorderNode(TwinNode):
         self.writer.write_raw(topic, TOPIC_TYPES[topic], bytes(raw), now_ns)
         self.writer.flush()
 
-    def destroy_node(self) -> None:
-        try:
-            if self.writer is not None:
-                self.writer.close()
-                self.writer = None
-        finally:
-            super().destroy_node()
+    def close_outputs(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
 
 
 def main(args: list[str] | None = None) -> int:

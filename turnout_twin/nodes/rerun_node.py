@@ -3,7 +3,7 @@
 A thin adapter over turnout_twin.viz.recording.TwinRecording: every message is turned
 into arrays and logged at its header stamp (sim time in a replay). State topics are
 transient local, so a bridge started late still gets the newest state. The recording
-is flushed and closed when the node is destroyed (SIGINT/SIGTERM).
+is flushed and closed when the node stops (SIGINT/SIGTERM).
 """
 from __future__ import annotations
 
@@ -166,12 +166,8 @@ class RerunNode(TwinNode):
         s = profile_section(msg)
         self.rec.log_profile(s.time_ns, s.rail, s.position_m, s.y_m, s.z_m)
 
-    def destroy_node(self) -> None:
-        try:
-            self.rec.flush()
-            self.rec.close()
-        finally:
-            super().destroy_node()
+    def close_outputs(self) -> None:
+        self.rec.close()  # flushes first; idempotent
 
 
 def main(args: list[str] | None = None) -> int:
