@@ -213,17 +213,27 @@ def band_full(a: np.ndarray) -> np.ndarray:
     return f
 
 
+#: rows per block of :func:`band_full_matvec`: its y (2 kB) stays in L1 while every diagonal passes
+_MATVEC_BLOCK = 256
+
+
 @njit(cache=True, nogil=True)
 def band_full_matvec(f: np.ndarray, xp: np.ndarray, y: np.ndarray) -> None:
     """y = K x with ``f`` from :func:`band_full` and x padded by b zeros on both sides.
 
     Diagonal by diagonal: the inner loop runs along the rows and vectorises, where a row's
     dot product is one chain of dependent adds; each y[i] sums its terms in the same order.
+    In blocks of rows, so a long track's y is not streamed from L2 once per diagonal (20 %
+    faster at 7,200 DOFs, measured; the same sums in the same order).
     """
     w, n = f.shape
-    for i in range(n):
-        y[i] = 0.0
-    for d in range(w):
-        fd = f[d]
-        for i in range(n):
-            y[i] += fd[i] * xp[i + d]
+    for i0 in range(0, n, _MATVEC_BLOCK):
+        i1 = min(n, i0 + _MATVEC_BLOCK)
+        yb = y[i0:i1]
+        for i in range(i1 - i0):
+            yb[i] = 0.0
+        for d in range(w):
+            fd = f[d, i0:i1]
+            xd = xp[i0 + d:i1 + d]
+            for i in range(i1 - i0):
+                yb[i] += fd[i] * xd[i]

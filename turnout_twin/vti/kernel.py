@@ -131,6 +131,19 @@ def _g(gw: np.ndarray, w: int, i: int, j: int) -> float:
 
 
 @njit(inline="always")
+def _add_column(un: np.ndarray, gw: np.ndarray, w: int, j: int, cf: float) -> None:
+    """un += cf G[:, j] over the window of column j. Through slices and a loop from 0: indexed
+    from `j - w` (a possibly negative start, to the compiler) each access keeps numba's
+    negative-index check and the loop does not vectorise (4x slower, measured)."""
+    n = un.size
+    lo = max(0, j - w); hi = min(n - 1, j + w)
+    a = un[lo:hi + 1]
+    g = gw[j, lo - j + w:hi - j + w + 1]
+    for t in range(a.size):
+        a[t] += cf * g[t]
+
+
+@njit(inline="always")
 def _support(z: float, k: float, gap: float, pre: float, ref: bool) -> tuple[float, float]:
     """Correction force of a bearer end beyond its linear part in K, and its slope.
 
@@ -234,8 +247,9 @@ def run_passage(low, up, m_full, pi, pj, pc, tbd, tbc, gw, w,
         zb_out[0, e] = u[e_dof[e]]
     for it_step in range(1, nt):
         # --- linear predictors -------------------------------------------------
+        t1i = t1[hb:hb + n]   # a view from 0: vectorises (see _add_column), 3x faster
         for i in range(n):
-            t1[hb + i] = a0 * u[i] + a2 * v[i] + a[i]
+            t1i[i] = a0 * u[i] + a2 * v[i] + a[i]
             t2[i] = a1 * u[i] + v[i]
         band_full_matvec(m_full, t1, y)
         for q in range(pi.size):
@@ -357,19 +371,12 @@ def run_passage(low, up, m_full, pi, pj, pc, tbd, tbc, gw, w,
                 un[i] = y[i]
             for k in range(4):
                 for p in range(4):
-                    cf = f[k] * nk[k, p]
-                    j = dk[k, p]
-                    lo = max(0, j - w); hi = min(n - 1, j + w)
-                    for i in range(lo, hi + 1):
-                        un[i] += cf * gw[j, i - j + w]
+                    _add_column(un, gw, w, dk[k, p], f[k] * nk[k, p])
             for c in range(ns):
                 e = sset[c]
                 cf = -r[e]
                 if cf != 0.0:
-                    j = e_dof[e]
-                    lo = max(0, j - w); hi = min(n - 1, j + w)
-                    for i in range(lo, hi + 1):
-                        un[i] += cf * gw[j, i - j + w]
+                    _add_column(un, gw, w, e_dof[e], cf)
             changed = False
             for e in range(ne):
                 if not in_set[e]:
