@@ -144,14 +144,14 @@ def plain_line_scaling(speed_kmh: float = 100.0) -> None:
     print(f"400 / 100 bearers: {walls[400] / walls[100]:.2f}x the cost for 4x the track "
           f"(targets: <= 4.5x, 400 bearers <= 0.8 s)")
     # the baseline in the same run: the set-up as it was, one full banded solve per DOF
-    from turnout_twin.vti.banded import band_cholesky, band_solve_fast, band_upper
+    from turnout_twin.vti.banded import band_ldl, band_solve_fast, band_upper
     from turnout_twin.vti.kernel import influence_window
     with tempfile.TemporaryDirectory() as tmp:
         for n in (100, 400):
             tm = TrackModel.from_turnout(plain_line(n, Path(tmp)))
             dt = 1e-4
             keff = tm.stiffness_band(tm.gap <= 0.0) + 4.0 / dt ** 2 * tm.m_band + 2.0 / dt * _damping_band(tm)
-            low = band_cholesky(keff)
+            low = band_ldl(keff)
             up = band_upper(low)
             w = 101
             influence_window(low, up, w)

@@ -12,7 +12,7 @@ import pytest
 from turnout_twin.vti import (BogieModel, Dip, TrackModel, adjoint_gradient, coupled_static, static_envelope,
                               equivalent_track, p2_force, simulate_passage, static_response,
                               static_sensitivity, uniform_track)
-from turnout_twin.vti.banded import band_cholesky, band_from_dense, band_solve_inplace, band_to_dense
+from turnout_twin.vti.banded import band_ldl, band_from_dense, band_solve_inplace, band_to_dense
 from turnout_twin.vti.banded import band_full, band_full_matvec, band_solve6, band_upper
 
 config = pytest.importorskip("turnout_twin.config")
@@ -49,7 +49,7 @@ def test_influence_window_matches_the_dense_inverse(plain, dt):
     tm = TrackModel.from_turnout(plain, x_range=(0.0, 30.0))
     ref = tm.gap <= 0.0
     keff = tm.stiffness_band(ref) + 4.0 / dt ** 2 * tm.m_band + 2.0 / dt * _damping_band(tm)
-    low = band_cholesky(keff)
+    low = band_ldl(keff)
     inv = np.linalg.inv(band_to_dense(keff))
     n = inv.shape[0]
     w_run = int(1.2 * column_decay(low, band_upper(low), int(tm.dof_w[0, tm.dof_w.shape[1] // 2]), INFLUENCE_TOL) + 8)
@@ -81,7 +81,7 @@ def test_banded_kernels_match_dense():
     k += 2 * n * np.eye(n)
     band = band_from_dense(k, b)
     assert np.allclose(band_to_dense(band), k)
-    low = band_cholesky(band)
+    low = band_ldl(band)
     x = rng.normal(size=n)
     y = x.copy(); band_solve_inplace(low, y)
     z = x.copy(); band_solve6(low, band_upper(low), z)

@@ -1,6 +1,6 @@
 """Numba kernels of the time-domain passage (implicit Newmark, average acceleration).
 
-The linear track is factorised once (banded Cholesky of K_eff = K + 4/dt^2 M +
+The linear track is factorised once (banded L D L^T of K_eff = K + 4/dt^2 M +
 2/dt C). Each step costs one banded solve for the linear predictor y; the
 non-linear forces (4 Hertz contacts, and the few bearer ends whose bilinear
 trackbed state differs from the one built into K) are then found by Newton on
@@ -63,18 +63,18 @@ def influence_window(low: np.ndarray, up: np.ndarray, w: int) -> tuple[np.ndarra
             backward6(up, col, lo, hi)
             tail = _keep_window(gw, col, j, lo, hi, w, tail)
             continue
-        # L z = e_j: z is zero above j
+        # L z = e_j (L unit lower): z is zero above j
         for i in range(j, hi):
             acc = 1.0 if i == j else 0.0
             for k in range(max(j, i - b), i):
                 acc -= low[i, i - k] * col[k]
-            col[i] = acc * low[i, 0]
-        # L^T x = z on [lo, hi)
+            col[i] = acc
+        # D L^T x = z on [lo, hi)
         for i in range(hi - 1, lo - 1, -1):
-            acc = col[i] if i >= j else 0.0
+            acc = (col[i] if i >= j else 0.0) * up[i, 0]
             for k in range(i + 1, min(hi, i + b + 1)):
                 acc -= up[i, k - i] * col[k]
-            col[i] = acc * up[i, 0]
+            col[i] = acc
         tail = _keep_window(gw, col, j, lo, hi, w, tail)
     return gw, tail
 

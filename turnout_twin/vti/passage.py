@@ -37,7 +37,7 @@ from scipy.signal import butter, filtfilt
 
 from turnout_twin.constants import SIDES
 
-from .banded import band_cholesky, band_full, band_upper
+from .banded import band_ldl, band_full, band_upper
 from .errors import ModelError, SolverError
 from .irregularity import Dip, as_dip, dip_profile, settlement_profile, trajectory_profile
 from .kernel import column_decay, influence_window, internal_flexibility, run_passage
@@ -218,7 +218,7 @@ def _effective_factor(tm: TrackModel, keff: np.ndarray):
             _FACTORS.move_to_end(key)
             return hit
     try:
-        low = band_cholesky(keff)
+        low = band_ldl(keff)
     except ValueError as exc:
         raise SolverError(f"{tm.name}: effective stiffness not positive definite") from exc
     up = band_upper(low)

@@ -2,7 +2,7 @@
 sensitivity to the trackbed stiffness per bearer end.
 
 Used thousands of times by the stiffness calibration, so: one banded assembly
-(:class:`TrackModel`), a banded Cholesky (O(n b^2), about as cheap as two
+(:class:`TrackModel`), a banded L D L^T factorisation (O(n b^2), about as cheap as two
 solves at b = 6, so refactorising after an active-set change is cheaper than a
 Woodbury update with more than a couple of columns), and the bilinear trackbed
 iterated as an active set (closed/open per bearer end) until it is stable.
@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from .banded import band_cholesky, band_inverse_columns, band_solve_many, band_upper
+from .banded import band_ldl, band_inverse_columns, band_solve_many, band_upper
 from .errors import SolverError
 from turnout_twin.constants import SIDES
 
@@ -79,13 +79,13 @@ def _closed_from(track: TrackModel, z: np.ndarray, tb_k: np.ndarray) -> np.ndarr
 
 
 def _factor(track: TrackModel, closed: np.ndarray, tb_k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cached banded Cholesky (L, L^T rows) of the static K for an active set."""
+    """Cached banded L D L^T factor (L, L^T rows) of the static K for an active set."""
     key = ("static", closed.tobytes(), tb_k.tobytes())
     cache = track._cache
     fac = cache.get(key)
     if fac is None:
         try:
-            low = band_cholesky(track.stiffness_band(closed, tb_k))
+            low = band_ldl(track.stiffness_band(closed, tb_k))
         except ValueError as exc:  # all ends of a region open: a mechanism
             raise SolverError(f"{track.name}: static stiffness singular (too many open bearer ends)") from exc
         fac = (low, band_upper(low))

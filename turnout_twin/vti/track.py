@@ -385,7 +385,8 @@ class TrackModel:
         # half-bandwidth from the connectivity
         station_nodes = np.arange(nb) * ne_bay
         pad_pairs = np.concatenate([np.stack([dof_w[s, station_nodes], dof_b[:, s]], axis=1) for s in range(2)])
-        hb = int(max(max(np.max(d) - np.min(d) for d in np.concatenate(elem_dofs)),
+        ed = np.concatenate(elem_dofs)
+        hb = int(max(int(np.max(ed.max(axis=1) - ed.min(axis=1))),
                      np.max(np.abs(pad_pairs[:, 0] - pad_pairs[:, 1])),
                      np.max(dof_b[:, 1] - dof_b[:, 0])))
         hb = max(hb, 6)   # 6 for elements_per_bay >= 2; padded so the fast solver applies
