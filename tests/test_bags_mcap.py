@@ -1,4 +1,4 @@
-"""The twin's bags read back by readers that are not the twin's (issue 15).
+"""The twin's bags read back by readers that are not the twin's.
 
 `mcap` + `mcap-ros2-support` read the MCAP files, PyYAML the metadata.yaml and Python's sqlite3
 the sqlite3 bags. Every message is decoded with decoders that mcap_ros2 generates from

@@ -1,4 +1,4 @@
-"""colcon build of msg_defs/ and the package, over the PyPI ROS 2 Jazzy wheels of this venv (issue 15).
+"""colcon build of msg_defs/ and the package, over the PyPI ROS 2 Jazzy wheels of this venv.
 
 What README "Building with colcon on a system ROS 2 Jazzy" documents, run here: a workspace with
 `src/turnout-twin` (the git-tracked files of this checkout, as they are in the work tree), then

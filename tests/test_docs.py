@@ -24,9 +24,9 @@ REFERENCES = REPO / "docs" / "references.md"
 MARKDOWN = sorted({REPO / "README.md", REPO / "CHANGELOG.md", *(REPO / "docs").glob("*.md"),
                    *(REPO / "turnout_twin").rglob("README.md"), *(REPO / "config").rglob("README.md")})
 #: where nothing may point outside the repository, and where citation keys must resolve
-SCANNED = ("turnout_twin", "config", "bench", "scripts", "docs", "msg_defs", "README.md", "requirements.in")
+SCANNED = ("turnout_twin", "config", "bench", "scripts", "docs", "msg_defs", "bags", "README.md", "requirements.in")
 CITED = ("turnout_twin", "config", "docs", "msg_defs")
-TEXT_SUFFIXES = {".py", ".md", ".yaml", ".yml", ".xml", ".sh", ".txt", ".toml", ".cfg", ".ini", ".msg", ".in", ""}
+TEXT_SUFFIXES = {".py", ".md", ".yaml", ".yml", ".xml", ".sh", ".txt", ".toml", ".cfg", ".ini", ".msg", ".in", ".json", ""}
 
 #: references to material outside the repository
 FORBIDDEN = {

@@ -167,7 +167,7 @@ def test_kill_9_mid_replay_resumes_to_the_same_result(bag, replayed, tmp_path):
     once the calibration is published, before the third passage is fused, and restarted. The
     stiffness and forecast nodes resume from their state files, the profile and rerun nodes from the
     scans, passages and state (transient local) delivered again; no passage is lost or counted
-    twice, and the results equal those of the uninterrupted replay (issue 8)."""
+    twice, and the results equal those of the uninterrupted replay."""
     from turnout_twin.nodes.app import replay_bag
 
     out, _, _, _ = replayed

@@ -334,7 +334,7 @@ def _report_inputs():
          "void_suspected": False, "observed": True},
         {"id": "B005", "side": "cess", "x_m": 2.6, "stiffness_kn_per_mm": 99.0, "std_kn_per_mm": 1.0,
          "void_suspected": False, "observed": True}]}                     # no channel in the reference
-    reference = {"source": "seed 004 Table 3", "bearers": [
+    reference = {"source": "[Grossoni 2019, Table 3]", "bearers": [
         {"id": "B001", "side": "cess", "x_m": 0.0, "trackbed_stiffness_kn_per_mm": 20.0, "void_gap_mm": 0.0,
          "channel": "B001-cess"},
         {"id": "B001", "side": "6ft", "x_m": 0.0, "trackbed_stiffness_kn_per_mm": 20.0, "void_gap_mm": 0.0,
@@ -385,7 +385,7 @@ def test_write_report(tmp_path):
         assert base64.b64decode(b64) == (path.parent / f"{name}.png").read_bytes()
     assert "<title>Site &lt;A&gt; &amp; co</title>" in text and "<A>" not in text
     assert "demo_&lt;uk&gt;" in text
-    assert "<td>median |error| vs seed 004 Table 3</td><td>10.00 % over 4 instrumented bearer ends</td>" in text
+    assert "<td>median |error| vs [Grossoni 2019, Table 3]</td><td>10.00 % over 4 instrumented bearer ends</td>" in text
     assert "7.50 mm (5.00-10.00) at B050" in text
     outside_images = re.sub(r"base64,[A-Za-z0-9+/=]+", "", text)
     assert not re.search(r"(src|href)=\"(?!data:)|https?:|url\(", outside_images)   # self-contained
