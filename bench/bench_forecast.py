@@ -22,7 +22,7 @@ from turnout_twin.config import load_traffic, load_turnout
 from turnout_twin.forecast import forecast
 
 MIX = """\
-name: bench_seed003_mix
+name: bench_civilcomp2024_mix
 description: "benchmark mix: 3 vehicle types x 5 dips, er20_vienna's tonnage"
 source: "bench/bench_forecast.py (synthetic benchmark mix)"
 days_per_year: 365
@@ -65,7 +65,7 @@ def main() -> None:
     turnout = load_turnout("at_60e1_500_1in12")
     base = load_traffic("er20_vienna")
     with tempfile.TemporaryDirectory() as d:
-        path = Path(d) / "bench_seed003_mix.yaml"
+        path = Path(d) / "bench_civilcomp2024_mix.yaml"
         path.write_text(MIX)
         mix = load_traffic(path)
     forecast(turnout, base, 0.05)          # JIT warm-up (numba cache) outside the timing

@@ -67,7 +67,7 @@ def test_plain_60e1_is_exactly_the_interface() -> None:
     assert t.damage == {}
 
 
-def test_uk_site_matches_seed_004_table_3() -> None:
+def test_uk_site_matches_grossoni_2019_table_3() -> None:
     t = load_turnout("uk_56e1_1in13_usp")
     assert len(t.bearer_ids) == 108
     np.testing.assert_allclose(np.diff(t.bearer_x_m), 0.65)

@@ -17,7 +17,7 @@ def params():
     return load_damage_file("default")
 
 
-def test_hettler_seed000_eq3(params):
+def test_hettler_six2023_eq3(params):
     # [Six 2023, eq. 3]: dz = r F^1.6 dN, r = 1.93e-9 (read per mm), F in kN
     f = np.array([[30e3, 60e3], [0.0, -5e3]])
     dz = hettler_rate(f, params.hettler)
@@ -28,7 +28,7 @@ def test_hettler_seed000_eq3(params):
     assert dz[0, 0] * 1e6 / 11 * 1e3 == pytest.approx(0.040, abs=0.002)
 
 
-def test_sato_seed003_threshold(params):
+def test_sato_civilcomp2024_threshold(params):
     # [Civil-Comp 2024, section 3]: beta (p - 85 kPa) per 10 000 cycles, beta = 1.33e-8 read per kPa
     p = np.array([80e3, 85e3, 145e3])
     dz = sato_rate(p, params.sato)
@@ -36,7 +36,7 @@ def test_sato_seed003_threshold(params):
     assert dz[2] * 1e4 == pytest.approx(1.33e-8 * 60, rel=1e-12)
 
 
-def test_crossing_model_seed003_eqs(params):
+def test_crossing_model_civilcomp2024_eqs(params):
     c = params.crossing
     # eq. 1 with the cm reading: 0.77 mm after 2e5 axles at the reference load
     assert reference_change(2e5, c) * 1e3 == pytest.approx(0.24 * np.log(17) + 0.086, rel=1e-9)

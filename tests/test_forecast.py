@@ -18,18 +18,18 @@ from turnout_twin.forecast import forecast
 from turnout_twin.forecast.cli import run_forecast
 from turnout_twin.vti import BogieModel, TrackModel, crossing_panel_x_range, simulate_passage
 
-SEED000 = ("se_60e1_760_1in15", "se_60e1_760_1in15_usp")
+SIX2023 = ("se_60e1_760_1in15", "se_60e1_760_1in15_usp")
 
 
 @pytest.fixture(scope="module")
-def seed000():
+def six2023():
     """Per turnout: 0-2 MGT and 2-4 MGT with the crossing evolving (the [Six 2023] two loops),
     then 2-30 MGT from the 2 MGT state with the crossing frozen ([Six 2023, Figure 14], Case 2:
     rail profiles updated at 2 MGT, settlement feedback only) and a 1 mm settlement cap
     (checked against 0.5 mm: settlement at 20 / 30 MGT within 0.3 % / 1.2 %)."""
     traffic = load_traffic("manchester_15_profiles")
     out = {}
-    for name in SEED000:
+    for name in SIX2023:
         t = load_turnout(name)
         a = forecast(t, traffic, 2.0, dip_groups=5)
         b = forecast(t, traffic, 4.0, state=a.final_state, dip_groups=5)
@@ -47,18 +47,18 @@ def _at(res, mgt):
 
 
 @pytest.mark.slow   # the [Six 2023] two 40-MGT forecasts (the module fixture): the full suite
-def test_seed000_variable_stiffness_settles_more(seed000):
-    var, usp = (seed000[n][1].settlement_m[-1].max() for n in SEED000)
+def test_six2023_variable_stiffness_settles_more(six2023):
+    var, usp = (six2023[n][1].settlement_m[-1].max() for n in SIX2023)
     print(f"max settlement after 2 MGT: variable {var * 1e3:.3f} mm, constant (USP) {usp * 1e3:.3f} mm")
     assert var > 1.3 * usp
-    var30, usp30 = (_at(seed000[n][3], 30.0) for n in SEED000)
+    var30, usp30 = (_at(six2023[n][3], 30.0) for n in SIX2023)
     assert var30 > usp30
 
 
 @pytest.mark.slow   # the [Six 2023] two 40-MGT forecasts (the module fixture): the full suite
-def test_seed000_largest_near_the_crossing(seed000):
-    for name in SEED000:
-        t, a, _, c = seed000[name]
+def test_six2023_largest_near_the_crossing(six2023):
+    for name in SIX2023:
+        t, a, _, c = six2023[name]
         for res in (a, c):
             j = int(np.argmax(res.settlement_m[-1]))
             assert abs(res.bearer_x_m[j] - t.crossing.transition_x_m) < 1.0, name
@@ -67,9 +67,9 @@ def test_seed000_largest_near_the_crossing(seed000):
 
 
 @pytest.mark.slow   # the [Six 2023] two 40-MGT forecasts (the module fixture): the full suite
-def test_seed000_second_loop_settles_more(seed000):
-    for name in SEED000:
-        _, a, b, _ = seed000[name]
+def test_six2023_second_loop_settles_more(six2023):
+    for name in SIX2023:
+        _, a, b, _ = six2023[name]
         first = a.settlement_m[-1].max()
         second = b.settlement_m[-1].max() - first
         print(f"{name}: 0-2 MGT {first * 1e3:.3f} mm, 2-4 MGT {second * 1e3:.3f} mm (+{(second / first - 1) * 100:.0f} %), "
@@ -81,10 +81,10 @@ def test_seed000_second_loop_settles_more(seed000):
 
 
 @pytest.mark.slow   # the [Six 2023] two 40-MGT forecasts (the module fixture): the full suite
-def test_seed000_growth_turns_nonlinear_after_10_to_20_mgt(seed000):
+def test_six2023_growth_turns_nonlinear_after_10_to_20_mgt(six2023):
     rates = {}
-    for name in SEED000:
-        c = seed000[name][3]
+    for name in SIX2023:
+        c = six2023[name][3]
         s = {m: _at(c, m) for m in (2.0, 10.0, 20.0, 30.0)}
         rates[name] = ((s[10.0] - s[2.0]) / 8, (s[20.0] - s[10.0]) / 10, (s[30.0] - s[20.0]) / 10)
         print(name, "settlement rate mm/MGT over 2-10, 10-20, 20-30 MGT:", np.round(np.array(rates[name]) * 1e3, 4))
@@ -96,13 +96,13 @@ def test_seed000_growth_turns_nonlinear_after_10_to_20_mgt(seed000):
 
 
 @pytest.fixture(scope="module")
-def seed003():
+def civilcomp2024():
     t, tr = load_turnout("at_60e1_500_1in12"), load_traffic("er20_vienna")
     return t, tr, forecast(t, tr, 26 / 12 * tr.mgt_per_year)
 
 
-def test_seed003_case_26_months(seed003):
-    t, tr, res = seed003
+def test_civilcomp2024_case_26_months(civilcomp2024):
+    t, tr, res = civilcomp2024
     p = res.params
     assert p.crossing.c == 0.75 and p.settlement_model == "sato"
     print(f"[Civil-Comp 2024] case: {res.steps} steps, {res.mgt[-1]:.1f} MGT in {res.days[-1]:.0f} days, crossing change "
@@ -119,8 +119,8 @@ def test_seed003_case_26_months(seed003):
     assert inc.max() <= 1e-4 * (1 + 1e-9)
 
 
-def test_forecast_json_keys(seed003):
-    _, _, res = seed003
+def test_forecast_json_keys(civilcomp2024):
+    _, _, res = civilcomp2024
     j = res.to_json_dict()
     for key in ("mgt", "bearers", "crossing_geometry_change_mm", "peak_contact_force_kn", "steps", "wall_time_s"):
         assert key in j
@@ -131,10 +131,10 @@ def test_forecast_json_keys(seed003):
     json.dumps(j)
 
 
-def test_forecast_message_fields(seed003):
+def test_forecast_message_fields(civilcomp2024):
     """to_message_fields() gives exactly the fields of msg_defs/msg/Forecast.msg (but the header)."""
     from pathlib import Path
-    _, _, res = seed003
+    _, _, res = civilcomp2024
     msg = Path(__file__).resolve().parent.parent / "msg_defs" / "msg" / "Forecast.msg"
     names = {line.split()[1] for line in msg.read_text().splitlines() if line.strip() and not line.startswith("#")}
     f = res.to_message_fields()
@@ -144,8 +144,8 @@ def test_forecast_message_fields(seed003):
     assert f["settlement_m"][3 * s + s - 1] == pytest.approx(res.settlement_m[-1, 3], rel=1e-6)
 
 
-def test_state_resume_matches_single_run(seed003):
-    t, tr, _ = seed003
+def test_state_resume_matches_single_run(civilcomp2024):
+    t, tr, _ = civilcomp2024
     one = forecast(t, tr, 4.0, checkpoints_mgt=(2.0,))
     a = forecast(t, tr, 2.0)
     b = forecast(t, tr, 4.0, state=a.final_state)
@@ -195,7 +195,7 @@ def test_a_cancelled_forecast_stops_within_a_step():
     assert whole.steps > 2
 
 
-def test_seed001_softer_crossing_support():
+def test_nicklisch2010_softer_crossing_support():
     """[Nicklisch 2010, section 3.2] / Fig. 13: crossing-panel support 500 -> 85 MN/m (rail pads)
     lowers the impact loads, more so at speed; here also the crossing damage rate."""
     base = load_turnout("at_60e1_500_1in12")

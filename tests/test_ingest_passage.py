@@ -48,7 +48,7 @@ def test_geophone_passage_speed_axles_vehicles_and_deflection(site):
     assert np.median(err) < 0.01 and np.percentile(err, 95) < 0.03, (np.median(err), np.percentile(err, 95))
 
 
-def test_seed_004_highpass_biases_peak_to_trough(site):
+def test_grossoni_2019_highpass_biases_peak_to_trough(site):
     """Why the default is 0.5 Hz: at the [Grossoni 2019] 1.5 Hz the peak-to-trough is ~10 % off."""
     p, true, idx, _ = _run(site, params=PassageParams(highpass_hz=1.5))
     assert np.median(_ptp_errors(p, true, idx)) > 0.05

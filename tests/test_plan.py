@@ -210,7 +210,7 @@ def test_forecast_reports_structural_loads_per_step():
 # ------------------------------------------------------------------ time to limits: the papers' comparisons
 
 @pytest.fixture(scope="module")
-def seed000_limits():
+def six2023_limits():
     tr = load_traffic("manchester_15_profiles")
     out = {}
     for name in ("se_60e1_760_1in15", "se_60e1_760_1in15_usp"):
@@ -221,8 +221,8 @@ def seed000_limits():
     return out
 
 
-def test_seed000_variable_stiffness_reaches_its_first_limit_first(seed000_limits):
-    var, usp = (_first_geometry(seed000_limits[n]) for n in ("se_60e1_760_1in15", "se_60e1_760_1in15_usp"))
+def test_six2023_variable_stiffness_reaches_its_first_limit_first(six2023_limits):
+    var, usp = (_first_geometry(six2023_limits[n]) for n in ("se_60e1_760_1in15", "se_60e1_760_1in15_usp"))
     assert np.isfinite(var)
     assert var < usp
 
@@ -234,7 +234,7 @@ def _crossing_al(turnout, traffic, to_mgt: float) -> float:
         or np.inf
 
 
-def test_seed001_soft_crossing_support_delays_the_crossing_limit():
+def test_nicklisch2010_soft_crossing_support_delays_the_crossing_limit():
     base, tr = load_turnout("at_60e1_500_1in12"), load_traffic("er20_vienna")
     soft = _crossing_al(*apply_scenario(load_scenario("soft_crossing_support"), base, tr), 60.0)
     stiff = _crossing_al(*apply_scenario(load_scenario("stiff_crossing_support"), base, tr), 60.0)

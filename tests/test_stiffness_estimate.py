@@ -45,7 +45,7 @@ def demo_estimate(vehicles):
     return est, json.loads((DEMO / "truth.json").read_text())
 
 
-def test_recovers_seed_004_table_3(demo_estimate):
+def test_recovers_grossoni_2019_table_3(demo_estimate):
     est, truth = demo_estimate
     doc = est.to_json_dict()
     err, inside = _score(doc["bearers"], truth)
@@ -63,7 +63,11 @@ def test_bearer_3_is_flagged(demo_estimate):
     est, _ = demo_estimate
     rows = {(r["id"], r["side"]): r for r in est.to_json_dict()["bearers"]}
     assert rows[("B003", "cess")]["void_suspected"]
-    assert not any(r["void_suspected"] for (bid, _), r in rows.items() if bid in ("B007", "B011", "B019", "B021"))
+    # and nothing else: B049-6ft (6.4 kN/mm in Table 3, soft ballast) reads about 5.3 kN/mm, below the
+    # hanging line, but its gap fit finds no free play (0.07 +- 0.35 mm; B003-cess 0.78 +- 0.23 mm)
+    assert {k for k, r in rows.items() if r["void_suspected"]} == {("B003", "cess")}
+    evidence = {(e["id"], e["side"]): e for e in est.to_json_dict()["void_evidence"]}
+    assert evidence[("B049", "6ft")]["verdict"] == "soft" and "possibly hanging" in evidence[("B049", "6ft")]["reason"]
 
 
 def test_contract_keys(demo_estimate):

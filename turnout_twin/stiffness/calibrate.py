@@ -85,8 +85,13 @@ class CalibrationSettings:
     void_load_exponent_drop: float = 0.15   # a void's exponent below its neighbours' by this much
     max_void_tests: int = 6
     # below this equivalent stiffness an end is not soft ballast but hanging (the [Grossoni 2019] voided
-    # bearer 3 read 3.6 kN/mm; the softest ballast ends there 12-16 kN/mm)
+    # bearer 3 read 3.6 kN/mm; the softest ballast ends there 12-16 kN/mm)...
     hanging_below_kn_per_mm: float = 6.0
+    # ...unless the gap fit, where it ran, finds no free play: a gap below this many std of its own
+    # estimate. Table 3 prints a 6.4 kN/mm end (bearer 49, 6ft) that is soft, not voided; with a
+    # 20 % error it reads below 6 kN/mm, and only the gap fit tells the two apart there (the load
+    # exponent cannot: a bearer hanging clear of the ballast moves in proportion to the load)
+    hanging_gap_sigmas: float = 2.0
     max_active_set_iterations: int | None = None  # None: the VTI default (vti.static)
     measurement_highpass_hz: float | None = None  # the ingest's drift high-pass (None: PassageParams' default)
     measurement_margin_s: float = 6.0             # quiet recording either side of a passage
@@ -607,11 +612,15 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
             if s.void_model == "joint":
                 lk, sd = fg.log_k, fg.log_k_std
     for ev in evidence:
-        if k_now.flat[ev.end] < s.hanging_below_kn_per_mm * 1e6:
+        very_soft = k_now.flat[ev.end] < s.hanging_below_kn_per_mm * 1e6
+        gap_seen = ev.delta_chi2 is None or ev.gap_m > s.hanging_gap_sigmas * ev.gap_std_m
+        if very_soft and gap_seen:
             ev.verdict = "void"
             ev.reason = (f"carries almost nothing ({k_now.flat[ev.end] / 1e6:.1f} kN/mm equivalent, below the "
                          f"{s.hanging_below_kn_per_mm:g} kN/mm of any ballast): hanging, its gap at least the "
-                         "deflection it sees" + (f"; {ev.reason}" if ev.reason else ""))
+                         "deflection it sees" + (f"; {ev.reason}" if ev.reason else (
+                             "" if ev.delta_chi2 is None else
+                             f"; gap fit {ev.gap_m * 1e3:.2f} +- {ev.gap_std_m * 1e3:.2f} mm")))
             continue
         # free play makes an end's deflection grow less than in proportion to the axle load
         # (d = g-part + F/k): seen directly in the measured groups of different vehicles
@@ -630,6 +639,10 @@ def calibrate(turnout: Turnout, passages: Sequence[PassageData], vehicles: dict[
             ev.reason = (f"soft ({ev.stiffness_ratio:.2f} x neighbours), no free-play signature: {load_text}; "
                          f"{gap_text} (a void needs a load exponent {s.void_load_exponent_drop:g} below the "
                          f"neighbours' or chi2 lower by > {s.void_evidence_chi2:g} with a clear gap)")
+            if very_soft:
+                ev.reason += (f"; {k_now.flat[ev.end] / 1e6:.1f} kN/mm equivalent is below the "
+                              f"{s.hanging_below_kn_per_mm:g} kN/mm of any ballast, but the gap fit finds no "
+                              f"free play (gap below {s.hanging_gap_sigmas:g} std): very soft, possibly hanging")
     voids = np.zeros(cand.shape, bool)
     for ev in evidence:
         if ev.verdict == "void":
