@@ -117,11 +117,19 @@ def _estimate(bag: Path, out: Path) -> tuple[dict, str]:
     return json.loads(p.stdout), p.stderr
 
 
-GEOPHONE_OFF = ("a geophone 10 % above its configured natural frequency under-reads the slow part of the "
-                "deflection by (4.5/4.95)^2: the twin has no self-calibration of the sensor yet and reads the "
-                "trackbed ~20 % stiffer (README, trackbed stiffness)")
-CASES = [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=GEOPHONE_OFF)) if n == "geophone_off" else n
-         for n in SUITE if n != "soft_bearer_euler_bernoulli"]
+# The two cases that miss the targets, kept against those targets as strict xfails (a fix
+# shows as XPASS); why, in the README ("On data the twin did not make").
+MISSED = {
+    "geophone_off": "a geophone 10 % above its configured natural frequency under-reads the slow part of the "
+                    "deflection by (4.5/4.95)^2 and the trackbed reads ~20 % stiffer: a sensor error shared by "
+                    "every channel reshapes only the apparent influence line, which trains at one speed cannot "
+                    "tell from another trackbed without a sensor calibration",
+    "soft_bearer_euler_bernoulli": "a rail without shear flexibility (the twin's is Timoshenko) reads the trackbed "
+                                   "~8 % stiffer: median 7.4 % and bias +7.7 % (targets 5 % and +-3 %), inside the band "
+                                   "(test_euler_bernoulli_site_is_inside_the_model_form_band)",
+}
+CASES = [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=MISSED[n])) if n in MISSED else n
+         for n in SUITE]
 
 
 @pytest.mark.slow
