@@ -29,7 +29,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from turnout_twin_msgs.msg import CrossingGeometry, Forecast, Plan, StiffnessEstimate
+from turnout_twin_msgs.msg import CrossingGeometry, Forecast, Plan, RailProfileDamage, StiffnessEstimate
 from turnout_twin_msgs.msg import Passage as PassageMsg
 
 from turnout_twin.bags import turnout_for_bag
@@ -45,11 +45,6 @@ from turnout_twin.interfaces import (
 )
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_STATE
 from turnout_twin.nodes.convert import crossing_json, forecast_json, plan_json, rail_profile_damage_json, stiffness_json
-
-try:
-    from turnout_twin_msgs.msg import RailProfileDamage
-except ImportError:   # interfaces built before the message existed: no profile damage in the report
-    RailProfileDamage = None
 from turnout_twin.nodes.graph import GraphError, GraphProcesses, GraphSpec, run_composed
 from turnout_twin.nodes.replay_node import ReplayNode, replay
 from turnout_twin.outputs import OutputError, claim_dir
@@ -73,8 +68,8 @@ class Collector(Node):
         for topic, typ in ((STIFFNESS, StiffnessEstimate), (FORECAST, Forecast), (CROSSING_GEOMETRY, CrossingGeometry),
                            (PLAN, Plan)):
             self.create_subscription(typ, topic, functools.partial(self.latest.__setitem__, topic), QOS_STATE)
-        if RailProfileDamage is not None:   # measured (profile node) and forecast (forecast node): the newest of each
-            self.create_subscription(RailProfileDamage, RAIL_PROFILE_DAMAGE, self.on_damage, QOS_STATE)
+        # measured (profile node) and forecast (forecast node): the newest of each
+        self.create_subscription(RailProfileDamage, RAIL_PROFILE_DAMAGE, self.on_damage, QOS_STATE)
         self.create_subscription(PassageMsg, PASSAGES, self.on_passage, QOS_PASSAGES)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diag, 50)
 

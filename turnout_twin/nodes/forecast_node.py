@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
-from turnout_twin_msgs.msg import CrossingGeometry, Forecast, Plan, StiffnessEstimate
+from turnout_twin_msgs.msg import CrossingGeometry, Forecast, Plan, RailProfileDamage, StiffnessEstimate
 
 from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.config import SIDES, load_traffic, load_turnout
@@ -37,11 +37,6 @@ from turnout_twin.forecast.state import ForecastInputs, initial_state
 from turnout_twin.interfaces import CROSSING_GEOMETRY, FORECAST, PLAN, RAIL_PROFILE_DAMAGE, STIFFNESS
 from turnout_twin.nodes.common import QOS_STATE, TwinNode, run_node
 from turnout_twin.nodes.convert import rail_profile_damage_fields
-
-try:
-    from turnout_twin_msgs.msg import RailProfileDamage
-except ImportError:   # interfaces built before the message existed (make setup rebuilds them): no topic then
-    RailProfileDamage = None
 from turnout_twin.persist import move_aside
 
 
@@ -81,8 +76,7 @@ class ForecastNode(TwinNode):
         self.pub = self.create_publisher(Forecast, FORECAST, QOS_STATE)
         self.plan_pub = self.create_publisher(Plan, PLAN, QOS_STATE)
         # the forecast's rail profile damage, when its forecast has the block
-        self.damage_pub = None if RailProfileDamage is None else self.create_publisher(
-            RailProfileDamage, RAIL_PROFILE_DAMAGE, QOS_STATE)
+        self.damage_pub = self.create_publisher(RailProfileDamage, RAIL_PROFILE_DAMAGE, QOS_STATE)
         # checked at start: a bad limits or regime file stops the node with one line, not every plan run
         from turnout_twin.plan import line_speed_kmh, load_limits, load_regime
         self.limits = load_limits(limits, speed_kmh=line_speed_kmh(self.traffic))
@@ -215,8 +209,6 @@ class ForecastNode(TwinNode):
     def _publish_damage(self, res, stamp) -> None:
         """The forecast's ``profile_damage`` block on rail/profile_damage (nothing when it has none)."""
         from turnout_twin.plan.profile import profile_block_of
-        if self.damage_pub is None:
-            return
         got = profile_block_of(res.to_json_dict())
         if got is None:
             return

@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from turnout_twin_msgs.msg import CrossingGeometry, ProfileScan
+from turnout_twin_msgs.msg import CrossingGeometry, ProfileScan, RailProfileDamage
 
 from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.ingest.crossing import CrossingTracker, survey_progress
@@ -20,11 +20,6 @@ from turnout_twin.interfaces import CROSSING_GEOMETRY, PROFILE_SCAN, RAIL_PROFIL
 from turnout_twin.nodes.common import QOS_SCANS, QOS_STATE, TwinNode, run_node
 from turnout_twin.nodes.convert import crossing_geometry, profile_section, rail_profile_damage_fields, to_time
 from turnout_twin.wear.surveys import surveys_profile_damage
-
-try:
-    from turnout_twin_msgs.msg import RailProfileDamage
-except ImportError:   # interfaces built before the message existed (make setup rebuilds them): no topic then
-    RailProfileDamage = None
 
 
 class ProfileNode(TwinNode):
@@ -40,12 +35,7 @@ class ProfileNode(TwinNode):
         self.create_timer(60.0, self.on_tick)
         self._last_turnout = ""
         self.pub = self.create_publisher(CrossingGeometry, CROSSING_GEOMETRY, QOS_STATE)
-        self.damage_pub = None
-        if RailProfileDamage is not None:
-            self.damage_pub = self.create_publisher(RailProfileDamage, RAIL_PROFILE_DAMAGE, QOS_STATE)
-        else:
-            self.get_logger().warning("turnout_twin_msgs has no RailProfileDamage (built before it existed): "
-                                      "rail/profile_damage is not published; make setup rebuilds the messages")
+        self.damage_pub = self.create_publisher(RailProfileDamage, RAIL_PROFILE_DAMAGE, QOS_STATE)
         self.flow_input(PROFILE_SCAN, CROSSING_GEOMETRY)
         self.create_subscription(ProfileScan, PROFILE_SCAN, self.on_scan, QOS_SCANS)
 
@@ -99,8 +89,6 @@ class ProfileNode(TwinNode):
 
     def _publish_damage(self, turnout: str, stamp_ns_: int) -> None:
         """Measured rail profile damage of every complete survey against the first (docs/physics.md#measured-rail-profile-damage)."""
-        if self.damage_pub is None:
-            return
         surveys = [list(sv.values()) for sv in self.tracker.surveys]
         try:
             block = surveys_profile_damage(surveys)

@@ -14,13 +14,12 @@ from pathlib import Path
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
-from turnout_twin_msgs.msg import CrossingGeometry, Forecast, Plan, ProfileScan, StiffnessEstimate
+from turnout_twin_msgs.msg import CrossingGeometry, Forecast, Plan, ProfileScan, RailProfileDamage, StiffnessEstimate
 from turnout_twin_msgs.msg import Passage as PassageMsg
 
 from turnout_twin.bags.messages import stamp_ns
 from turnout_twin.config import load_turnout
 from turnout_twin.ingest.crossing import CrossingTracker, survey_progress
-from turnout_twin.inputs import UsageError
 from turnout_twin.interfaces import (
     CROSSING_GEOMETRY,
     FORECAST,
@@ -32,12 +31,6 @@ from turnout_twin.interfaces import (
 )
 from turnout_twin.nodes.common import QOS_PASSAGES, QOS_SCANS, QOS_STATE, TwinNode, run_node
 from turnout_twin.nodes.convert import passage_arrays, profile_section, rail_profile_damage_json
-from turnout_twin.wear.surveys import surveys_profile_damage
-
-try:
-    from turnout_twin_msgs.msg import RailProfileDamage
-except ImportError:   # interfaces built before the message existed: measured damage from the scans here
-    RailProfileDamage = None
 from turnout_twin.outputs import marker_kind
 from turnout_twin.viz.recording import TwinRecording
 
@@ -127,9 +120,8 @@ class RerunNode(TwinNode):
                             (CROSSING_GEOMETRY, CrossingGeometry, self.on_crossing, QOS_STATE),
                             (FORECAST, Forecast, self.on_forecast, QOS_STATE),
                             (PLAN, Plan, self.on_plan, QOS_STATE),
-                            (PROFILE_SCAN, ProfileScan, self.on_scan, QOS_SCANS)]
-        if RailProfileDamage is not None:
-            subs.append((RAIL_PROFILE_DAMAGE, RailProfileDamage, self.on_damage, QOS_STATE))
+                            (PROFILE_SCAN, ProfileScan, self.on_scan, QOS_SCANS),
+                            (RAIL_PROFILE_DAMAGE, RailProfileDamage, self.on_damage, QOS_STATE)]
         for topic, typ, cb, qos in subs:
             self.flow_input(topic)
             self.create_subscription(typ, topic, functools.partial(self._handle, topic, cb), qos)
@@ -196,13 +188,6 @@ class RerunNode(TwinNode):
             n, m = self.surveys.progress()
             if n == 1 or n % 10 == 0:
                 self.rec.log_note(s.time_ns, survey_progress(n, m) + " (the crossing state waits for all of them)")
-        elif RailProfileDamage is None and self.surveys.surveys_completed > done:
-            # no profile node message to draw: the measured damage of the complete surveys seen here
-            try:
-                block = surveys_profile_damage([list(sv.values()) for sv in self.surveys.surveys])
-            except UsageError as exc:
-                raise ValueError(str(exc)) from None
-            self.rec.log_profile_damage(s.time_ns, block, source="measured", sections=self._worst_sections(block))
 
     def on_damage(self, msg) -> None:
         block = rail_profile_damage_json(msg)
