@@ -250,3 +250,51 @@ def test_six2023_ten_year_plan_names_a_crossing_profile_intervention_with_date_a
     assert crossing, doc["profile_limits"]
     first = crossing[0]
     assert first["date"] and first["date_p05"] <= first["date"] <= first["date_p95"]
+
+
+def test_worst_section_per_rail_read_at_one_mgt() -> None:
+    from turnout_twin.plan.profile import check_block, worst_at, worst_series
+    grid = np.array([0.0, 1.0, 2.0])
+    block = {"sections": [
+        {"rail": "crossing_nose", "x_m": 0.3, "height_loss_mm": [0.0, 0.4, 0.5], "rcf_index": [0.0, 0.1, 0.3]},
+        {"rail": "crossing_nose", "x_m": 0.6, "height_loss_mm": [0.0, 0.2, 0.9], "rcf_index": [0.0, 0.2, 0.25]},
+        {"rail": "wing_rail", "x_m": 0.6, "height_loss_mm": [0.0, 0.1, None]}]}
+    w = worst_series(check_block(block, grid.tolist()), grid)
+    assert w["crossing_nose"]["height_loss_mm"] == [0.0, 0.4, 0.9]
+    assert w["crossing_nose"]["rcf_index"] == [0.0, 0.2, 0.3]
+    at = worst_at(w, 1.5)
+    # between the steps the worst curve is read linearly: (0.4 + 0.9) / 2 and (0.2 + 0.3) / 2
+    assert at["crossing_nose"]["height_loss_mm"] == pytest.approx(0.65)
+    assert at["crossing_nose"]["rcf_index"] == pytest.approx(0.25)
+    # the wing rail's block ends at 1 MGT: no value at 1.5 rather than an extrapolated one
+    assert at["wing_rail"]["height_loss_mm"] is None
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_compare_with_profile_damage_sets_the_supports_side_by_side(tmp_path) -> None:
+    """`compare --profile-damage` on the [Six 2023] turnout, soft against stiff rail pads at the crossing
+    over half a year: each row's untreated profiles at one MGT both reach, through the CLI."""
+    import json
+    import subprocess
+    import sys
+    proc = subprocess.run([sys.executable, "-m", "turnout_twin.cli", "compare", "--turnout", "se_60e1_760_1in15",
+                           "--traffic", "manchester_15_profiles", "--scenario", "soft_crossing_support",
+                           "--scenario", "stiff_crossing_support", "--years", "0.5", "--profile-damage", "--json"],
+                          capture_output=True, text=True, timeout=880)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    doc = json.loads(proc.stdout)
+    soft, stiff = doc["scenarios"]
+    assert soft["rail_profile_source"] == stiff["rail_profile_source"] == "forecast"
+    a, b = soft["rail_profile_at_common_mgt"], stiff["rail_profile_at_common_mgt"]
+    # half a year of 3.9 MGT/year (the traffic's own rate) and both read at the same MGT
+    assert a["mgt"] == b["mgt"] == pytest.approx(0.5 * soft["mgt_per_year"], rel=0.02)
+    for nose in (a["crossing_nose"], b["crossing_nose"]):
+        # early in life plastic deformation leads wear [Six 2023]
+        assert nose["shape_change_area_mm2"] > nose["wear_area_mm2"] > 0
+        assert 0.05 < nose["height_loss_mm"] < 3.0
+    # the pads move the P1 peak a lot (252 against 389 kN when written) and the profiles by far less
+    assert soft["peak_contact_force_kn"] < 0.8 * stiff["peak_contact_force_kn"]
+    ratio = a["crossing_nose"]["height_loss_mm"] / b["crossing_nose"]["height_loss_mm"]
+    assert 0.7 < ratio < 1.4 and ratio != 1.0
+    assert "nose dh mm @" in proc.stderr

@@ -286,6 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
     plan_common(p, "Monte-Carlo samples per scenario (default 1: nominal)")
     p.add_argument("--scenario", metavar="NAME", action="append", required=True,
                    help="a scenario: bundled name (config/scenarios/NAME.yaml) or path; repeat for more")
+    p.add_argument("--profile-damage", action="store_true",
+                   help="evolve the crossing's rail profiles on each scenario's forecast (slow): rail profile "
+                        "interventions and the worst section per rail side by side")
 
     p = add("recalibrate", "fit the damage model parameters to measured history",
             _lazy("turnout_twin.forecast.cli", "run_recalibrate"))

@@ -39,6 +39,7 @@ def run_compare_cli(args: argparse.Namespace) -> dict[str, Any]:
     doc = compare_document(args.turnout, args.traffic, list(args.scenario), years=args.years,
                            regime=args.regime or "condition_based", limits=args.limits or "default",
                            samples=args.samples or 1, seed=args.seed, dip_groups=args.dip_groups or 3,
-                           start_date=parse_start_date(args.start_date), out=args.out)
+                           start_date=parse_start_date(args.start_date), out=args.out,
+                           profile_damage=bool(getattr(args, "profile_damage", False)))
     print(format_table(doc), file=sys.stderr)
     return doc

@@ -155,8 +155,12 @@ def _add_lateral_figure(doc: dict[str, Any], turnout: str, traffic: Traffic, sce
 def compare_document(turnout: str, traffic: str, scenarios: Sequence[str], *, years: float = 10.0,
                      regime: str = "condition_based", limits: str = "default", samples: int = 1, seed: int = 0,
                      dip_groups: int = 3, start_date: dt.date | None = None, out: str | None = None,
-                     workers: int | None = None) -> dict[str, Any]:
+                     workers: int | None = None, profile_damage: bool = False) -> dict[str, Any]:
     """The ``compare --json`` document: the plan of each scenario (bundled names or paths) side by side.
+
+    ``profile_damage``: each scenario's plan evolves the crossing's rail profiles on its own do-nothing
+    forecast (``plan --profile-damage``); the rows then carry their rail profile interventions and the
+    untreated profiles' worst section per rail at one MGT all reach (``rail_profile_at_common_mgt``).
 
     Raises:
         UsageError: no scenario, one given twice, a turnout without a crossing, an output folder in use.
@@ -182,7 +186,13 @@ def compare_document(turnout: str, traffic: str, scenarios: Sequence[str], *, ye
     # every scenario's regime and limits are checked before the first (long) run
     lim0 = load_limits(limits, speed_kmh=100.0)
     load_regime(regime, known_limits=tuple(lim0.names()), profile_limits=lim0.profile_limit_map())
-    settings = _settings(years, samples, seed, dip_groups, start_date, workers)
+    if profile_damage:
+        from turnout_twin.forecast.profile_damage import check_profile_damage_inputs
+
+        from .scenario import apply_scenario
+        for sc in loaded:
+            check_profile_damage_inputs(apply_scenario(sc, t, tr)[0])
+    settings = _settings(years, samples, seed, dip_groups, start_date, workers, profile_damage)
     out_dir = _claim(out)
     doc = compare(t, tr, loaded, limits=limits, regime=regime, settings=settings)
     _add_lateral_figure(doc, turnout, tr, loaded)

@@ -36,7 +36,7 @@ from turnout_twin.inputs import UsageError
 from turnout_twin.vti import TrackModel, crossing_panel_x_range
 
 from .limits import LimitSet, load_limits, percentiles, state_measures, time_to_limits
-from .profile import PROFILE_KINDS, BlockError, profile_block_of, profile_plan
+from .profile import PROFILE_KINDS, BlockError, profile_block_of, profile_plan, worst_at
 from .regime import Regime, load_regime
 
 if TYPE_CHECKING:
@@ -465,6 +465,8 @@ def run_plan(turnout: Turnout, traffic: Traffic, *, limits: LimitSet | str = "de
         "first_profile_intervention": None if first_prof is None else {
             k: first_prof[k] for k in ("kind", "date", "mgt", "date_p05", "date_p95", "where", "trigger", "x_m")},
         "rail_profile_source": prof_source,
+        # the untreated profiles' worst section per rail and quantity over the block's MGT steps
+        "rail_profile_worst": None if prof is None else prof["worst"],
         "timeline": timeline,
         "peak_contact_force_kn": round(max(timeline["peak_contact_force_kn"]), 2),
         "max_ballast_pressure_kpa": round(max(timeline["max_ballast_pressure_kpa"]), 2),
@@ -560,9 +562,16 @@ def compare(turnout: Turnout, traffic: Traffic, scenarios: list, *, limits: str 
             "first_profile_intervention_date_p95": None if p["first_profile_intervention"] is None
             else p["first_profile_intervention"]["date_p95"],
             "rail_profile_source": p["rail_profile_source"],
+            "_worst": p.get("rail_profile_worst"),
             "beyond_validity": p["beyond_validity"],
             "wall_time_s": p["wall_time_s"]})
     d0 = rows[0]["first_profile_intervention_date"] if rows else None
+    # the untreated profiles side by side at one MGT every scenario's block reaches (their do-nothing
+    # forecasts may stop at different MGT: the models' validity)
+    worst = [r.pop("_worst") for r in rows]
+    common = min((w["mgt"][-1] for w in worst if w), default=None)
+    for row, w in zip(rows, worst, strict=True):
+        row["rail_profile_at_common_mgt"] = None if w is None or common is None else worst_at(w, common)
     for row in rows:
         d = row["first_profile_intervention_date"]
         row["first_profile_intervention_shift_days"] = None if d is None or d0 is None else \

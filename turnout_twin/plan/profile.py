@@ -426,4 +426,38 @@ def profile_plan(block: dict[str, Any], mgt: Sequence[float], limits: Sequence[P
             events.append(row)
     return {"profile_limits": rows, "interventions": events,
             "max_location_m_after_intersection": block.get("max_location_m_after_intersection"),
-            "block_until_mgt": round(float(grid[-1]), 4)}
+            "block_until_mgt": round(float(grid[-1]), 4), "worst": worst_series(sections, grid)}
+
+
+def worst_series(sections: list[dict[str, Any]], grid: np.ndarray) -> dict[str, Any]:
+    """Per rail and quantity the largest value over the rail's sections at each MGT of the untreated
+    block: ``{"mgt": [...], RAIL: {block key: [...]}}`` (what ``compare`` sets side by side)."""
+    out: dict[str, Any] = {"mgt": [round(float(m), 4) for m in grid]}
+    for s in _series(sections):
+        rail = out.setdefault(s.rail, {})
+        for q, a in s.values.items():
+            key = PROFILE_QUANTITIES[q][1]
+            prev = rail.get(key)
+            cur = np.where(np.isfinite(a), a, -np.inf)
+            rail[key] = cur if prev is None else np.maximum(prev, cur)
+    for rail, vals in out.items():
+        if rail != "mgt":
+            for key, a in vals.items():
+                vals[key] = [None if not np.isfinite(v) else round(float(v), 5) for v in a]
+    return out
+
+
+def worst_at(worst: dict[str, Any], mgt: float) -> dict[str, Any]:
+    """A :func:`worst_series` read at one MGT (linear between its steps; None beyond its end)."""
+    grid = np.asarray(worst["mgt"], float)
+    out: dict[str, Any] = {"mgt": round(float(mgt), 4)}
+    for rail, vals in worst.items():
+        if rail == "mgt":
+            continue
+        out[rail] = {}
+        for key, v in vals.items():
+            a = np.array([np.nan if e is None else e for e in v], float)
+            ok = np.isfinite(a)
+            inside = ok.sum() >= 1 and mgt <= grid[ok][-1] + 1e-9
+            out[rail][key] = round(float(np.interp(mgt, grid[ok], a[ok])), 5) if inside else None
+    return out

@@ -228,6 +228,9 @@ def format_table(doc: dict[str, Any]) -> str:
                              "max p kPa")
     if profile:
         head += ("first rail profile intervention", "shift d")
+    at = next((r["rail_profile_at_common_mgt"] for r in doc["scenarios"] if r.get("rail_profile_at_common_mgt")), None)
+    if at is not None:
+        head += (f"nose dh mm @{at['mgt']:g} MGT", "nose RCF")
     rows = [head]
     for r in doc["scenarios"]:
         fl = r["first_limit"]
@@ -240,6 +243,9 @@ def format_table(doc: dict[str, Any]) -> str:
             kind, date = r.get("first_profile_intervention_kind"), r.get("first_profile_intervention_date")
             shift = r.get("first_profile_intervention_shift_days")
             row += (f"{kind} {date}" if kind else "none", "-" if shift is None else f"{shift:+d}")
+        if at is not None:
+            nose = (r.get("rail_profile_at_common_mgt") or {}).get("crossing_nose") or {}
+            row += tuple("-" if nose.get(k) is None else f"{nose[k]:.3f}" for k in ("height_loss_mm", "rcf_index"))
         rows.append(row)
     w = [max(len(str(row[i])) for row in rows) for i in range(len(head))]
     return "\n".join("  ".join(str(c).ljust(w[i]) for i, c in enumerate(row)) for row in rows)
