@@ -177,7 +177,7 @@ def test_profile_height_loss_against_the_empirical_crossing_law(six_runs):
 
 
 def test_smoothing_keeps_each_rail_area_and_its_matrix_is_the_same():
-    from turnout_twin.wear.evolution import _smooth, _smooth_window
+    from turnout_twin.wear.evolution import _smooth, _smooth_window, _smoothing_matrix
     rng = np.random.default_rng(3)
     part = np.array([-1] * 3 + [0] * 20 + [-1] * 4 + [1] * 15)
     f = np.where(part >= 0, rng.standard_normal(part.size), 0.0)
@@ -194,6 +194,9 @@ def test_smoothing_keeps_each_rail_area_and_its_matrix_is_the_same():
     got = _smooth_window(np.column_stack([h, 2 * h]), part2, 30)
     np.testing.assert_allclose(got[:, 0], want, atol=1e-15)
     np.testing.assert_allclose(got[:, 1], 2 * want, atol=1e-15)
+    # and the matrix of the passes (what the evolution applies: powers of one pass per run of a part's cells)
+    for p, ff in ((part, f), (part2, h)):
+        np.testing.assert_allclose(_smoothing_matrix(p, 30) @ ff, _smooth(ff, p, 30), atol=1e-14)
 
 
 @pytest.mark.parametrize("which", ["forecast", "plan"])

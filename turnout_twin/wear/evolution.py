@@ -137,6 +137,8 @@ class _Section:
     gamma: np.ndarray              # accumulated ratchet strain per cell
     tables: list[list[Patch]] = field(default_factory=list)   # per load case, at the last profile state
     table_change_m: np.ndarray | None = None                   # the change the tables were computed at
+    derived: _TableTerms | None = None                         # what every update takes from the tables
+    smoother: np.ndarray | None = None                         # the smoothing's matrix (linear: made once)
     next_axles: float = 1.0                                    # the next update's axle passes (adaptive)
 
     def change_m(self) -> np.ndarray:
@@ -147,6 +149,17 @@ class _Section:
         cell = np.clip(np.searchsorted(self.edges_m * 1e3, r.y_mm, side="right") - 1, 0, self.wear_m.size - 1)
         return Profile(r.y_mm, r.z_mm + self.change_m()[cell] * 1e3, name=r.name, part=r.part,
                        part_names=r.part_names)
+
+
+@dataclass(frozen=True)
+class _TableTerms:
+    """What an update takes from a section's contact tables, computed once per table state: the worn
+    depth per axle pass at the tables' loads, smoothed (wear is linear in the passes, and so is the
+    smoothing), the ratchet's loads per rail with their share of the passes, and the patches off the grid."""
+
+    wear_per_axle_m: np.ndarray
+    plastic: dict[str, tuple[list[PlasticLoad], list[float]]]
+    rejected: int
 
 
 def _smooth(f: np.ndarray, part: np.ndarray, passes: int) -> np.ndarray:
@@ -160,6 +173,32 @@ def _smooth(f: np.ndarray, part: np.ndarray, passes: int) -> np.ndarray:
         flux = np.where(same, 0.25 * (out[1:] - out[:-1]), 0.0)
         out[:-1] += flux
         out[1:] -= flux
+    return out
+
+
+def _smoothing_matrix(part: np.ndarray, passes: int) -> np.ndarray:
+    """The matrix of :func:`_smooth`'s ``passes`` (the same to round-off): block-diagonal, one block per run of
+    cells of one part (no flux between parts), each the ``passes``-th power of one pass's tridiagonal matrix."""
+    n = part.size
+    out = np.eye(n)
+    same = (part[1:] == part[:-1]) & (part[1:] >= 0)
+    i = 0
+    while i < n - 1:
+        if not same[i]:
+            i += 1
+            continue
+        j = i
+        while j < n - 1 and same[j]:
+            j += 1
+        m = j - i + 1                      # cells i..j are linked
+        one = np.eye(m)
+        k = np.arange(m - 1)
+        one[k, k] -= 0.25
+        one[k + 1, k + 1] -= 0.25
+        one[k, k + 1] += 0.25
+        one[k + 1, k] += 0.25
+        out[i:j + 1, i:j + 1] = np.linalg.matrix_power(one, passes)
+        i = j + 1
     return out
 
 
@@ -251,8 +290,42 @@ class CrossingEvolution:
                 out.append([])
         s.tables = out
         s.table_change_m = ch.copy()
+        s.derived = None
         self.contact_tables += 1
         return out
+
+    def _terms(self, s: _Section, j: int) -> _TableTerms:
+        tables = self._tables(s, j)
+        if s.derived is not None:
+            return s.derived
+        wears, counts = [], []
+        groups: dict[str, tuple[list[PlasticLoad], list[float]]] = {}
+        rejected = 0
+        for c, patches in zip(self.cases, tables, strict=True):
+            for p in patches:
+                if not _on_grid(s.edges_m, p):
+                    rejected += 1
+                    continue
+                mat = self.materials.get(p.part, self.materials[PARTS[0]])
+                wears.append(patch_wear(p.tangential, mat, speed_mps=max(p.speed_mps, 1e-3),
+                                        y_centre_m=p.y_rail_mm * 1e-3, contact_angle_rad=p.contact_angle_rad))
+                counts.append(c.weight)
+                pl = _patch_plastic_load(s.edges_m, p, mat)
+                if pl is None:
+                    continue
+                g = groups.setdefault(p.part, ([], []))
+                g[0].append(pl)
+                g[1].append(c.weight)
+        wear = worn_depth_on_grid(s.edges_m, wears, counts) if wears else np.zeros(s.wear_m.size)
+        s.derived = _TableTerms(self._smoothed(s, wear), groups, rejected)
+        return s.derived
+
+    def _smoothed(self, s: _Section, f: np.ndarray) -> np.ndarray:
+        """:func:`_smooth` of ``f`` on the section's cells, as the matrix of its passes (the same to round-off:
+        the passes are linear; the matrix is made once per section instead of the passes every update)."""
+        if s.smoother is None:
+            s.smoother = _smoothing_matrix(s.cell_part, self._passes)
+        return s.smoother @ f
 
     # -- one update ----------------------------------------------------------------------------------
     def advance(self, d_axles: float, *, load_scale: float = 1.0) -> int:
@@ -293,36 +366,19 @@ class CrossingEvolution:
     def _update(self, j: int, s: _Section, d_axles: float, load_scale: float) -> float:
         """One explicit update of section ``j``; returns its largest change (mm)."""
         p_scale = load_scale ** (1.0 / 3.0)
-        tables = self._tables(s, j)
-        wears, counts = [], []
-        groups: dict[str, tuple[list[PlasticLoad], list[float]]] = {}
-        for c, patches in zip(self.cases, tables, strict=True):
-            n = c.weight * d_axles
-            for p in patches:
-                if not _on_grid(s.edges_m, p):
-                    self.rejected_patches += 1
-                    continue
-                mat = self.materials.get(p.part, self.materials[PARTS[0]])
-                wears.append(patch_wear(p.tangential, mat, speed_mps=max(p.speed_mps, 1e-3),
-                                        y_centre_m=p.y_rail_mm * 1e-3, contact_angle_rad=p.contact_angle_rad))
-                counts.append(n * load_scale)
-                pl = _patch_plastic_load(s.edges_m, p, mat)
-                if pl is None:
-                    continue
-                pl = replace(pl, pressure_pa=pl.pressure_pa * p_scale)
-                g = groups.setdefault(p.part, ([], []))
-                g[0].append(pl)
-                g[1].append(n)
-        d_wear = worn_depth_on_grid(s.edges_m, wears, counts) if wears else np.zeros(s.wear_m.size)
+        terms = self._terms(s, j)
+        self.rejected_patches += terms.rejected
+        # the wear of the passes at the loads times load_scale: the worn area in proportion (Hertz)
+        d_wear = terms.wear_per_axle_m * (d_axles * load_scale)
         d_plastic = np.zeros(s.wear_m.size)
-        for part, (loads, ns) in groups.items():
+        for part, (loads, weights) in terms.plastic.items():
             prm = self.materials.get(part, self.materials[PARTS[0]]).plasticity
             assert prm is not None
-            dz, s.gamma = plastic_step(s.edges_m, s.gamma, loads, ns, prm)
+            scaled = [replace(pl, pressure_pa=pl.pressure_pa * p_scale) for pl in loads] if p_scale != 1.0 else loads
+            dz, s.gamma = plastic_step(s.edges_m, s.gamma, scaled, [w * d_axles for w in weights], prm)
             d_plastic += dz
         # the increments are smoothed once each (the accumulated state is not re-smoothed)
-        both = _smooth_window(np.column_stack([d_wear, d_plastic]), s.cell_part, self._passes)
-        d_wear, d_plastic = both[:, 0], both[:, 1]
+        d_plastic = self._smoothed(s, d_plastic)
         s.wear_m += d_wear
         s.plastic_m += d_plastic
         return float(np.max(np.abs(d_plastic - d_wear))) * 1e3

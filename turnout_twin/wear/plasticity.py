@@ -144,30 +144,43 @@ def plastic_load(edges_m: np.ndarray, y_strips_m: np.ndarray, p_strips_pa: np.nd
                        params.layer_depth_factor * min(a_m, b_m))
 
 
-def _rates(edges: np.ndarray, gamma: np.ndarray, loads: Sequence[PlasticLoad], weights: np.ndarray,
+@dataclass(frozen=True)
+class _Stacked:
+    """The loads of a step as arrays (one row per load): what every evaluation of the rates reads."""
+
+    pressure_pa: np.ndarray      # (loads, cells)
+    limit: np.ndarray            # (loads, 1): the shakedown limit p0 / k of each load's traction
+    weight: np.ndarray           # (loads, 1)
+    flux_shape_m: np.ndarray     # (loads, faces): the layer depth x the flux's direction s(y) at each face
+
+
+def _stack(edges: np.ndarray, loads: Sequence[PlasticLoad], weights: np.ndarray, params: PlasticityParams) -> _Stacked:
+    faces = edges[1:-1]
+    yc = np.array([ld.y_centre_m for ld in loads])[:, None]
+    hw = np.array([ld.half_width_m for ld in loads])[:, None]
+    depth = np.array([ld.depth_m for ld in loads])[:, None]
+    lim = shakedown_limit(np.array([ld.traction for ld in loads]), params.subsurface_limit)[:, None]
+    return _Stacked(np.vstack([ld.pressure_pa for ld in loads]), lim, np.asarray(weights, dtype=float)[:, None],
+                    depth * np.clip((faces[None, :] - yc) / hw, -1.0, 1.0))
+
+
+def _rates(edges: np.ndarray, gamma: np.ndarray, st: _Stacked,
            params: PlasticityParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(d_gamma per cycle per cell, flux per cycle per interior face (m^2), and how fast each cell's
     d_gamma falls with its own strain, |d(d_gamma)/d_gamma| per cycle) of the weighted loads."""
     k = params.shear_yield_at(gamma)
     dk = params.shear_yield_pa * (params.hardening_ratio - 1.0) / params.hardening_strain * np.exp(
         -gamma / params.hardening_strain)
-    dg = np.zeros(gamma.size)
-    slope = np.zeros(gamma.size)
-    q = np.zeros(edges.size)
-    faces = edges[1:-1]
     m = params.ratchet_exponent
-    for load, w in zip(loads, weights, strict=True):
-        lim = shakedown_limit(load.traction, params.subsurface_limit)
-        excess = load.pressure_pa / (k * lim) - 1.0
-        on = excess > 0
-        if not on.any():
-            continue
-        r = np.where(on, params.ratchet_rate * np.clip(excess, 0.0, None) ** m, 0.0)
-        dg += w * r
-        slope[on] += w * params.ratchet_rate * m * excess[on] ** (m - 1.0) * load.pressure_pa[on] / (
-            k[on] ** 2 * lim) * dk[on]
-        s = np.clip((faces - load.y_centre_m) / load.half_width_m, -1.0, 1.0)
-        q[1:-1] += w * 0.5 * (r[1:] + r[:-1]) * load.depth_m * s
+    excess = st.pressure_pa / (k[None, :] * st.limit) - 1.0
+    pos = np.clip(excess, 0.0, None)
+    r = params.ratchet_rate * pos ** m                                   # (loads, cells), 0 at or below the limit
+    dg = (st.weight * r).sum(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d_r = np.where(excess > 0, params.ratchet_rate * m * pos ** (m - 1.0), 0.0)
+    slope = (st.weight * d_r * st.pressure_pa / st.limit).sum(axis=0) / k ** 2 * dk
+    q = np.zeros(edges.size)
+    q[1:-1] = (st.weight * 0.5 * (r[:, 1:] + r[:, :-1]) * st.flux_shape_m).sum(axis=0)
     return dg, q, slope
 
 
@@ -195,12 +208,12 @@ def plastic_step(edges_m: np.ndarray, gamma: np.ndarray, loads: Sequence[Plastic
     total = float(n.sum())
     if total <= 0 or not loads:
         return dz, g
-    w = n / total
+    st = _stack(e, loads, n / total, params)
     dy = np.diff(e)
     done = 0.0
     k_rel = params.hardening_strain / max(params.hardening_ratio - 1.0, 1e-12)
     for _ in range(_MAX_SUBSTEPS):
-        dg, q, slope = _rates(e, g, loads, w, params)
+        dg, q, slope = _rates(e, g, st, params)
         on = dg > 0
         if not on.any():
             break
@@ -214,7 +227,7 @@ def plastic_step(edges_m: np.ndarray, gamma: np.ndarray, loads: Sequence[Plastic
         if done + dn >= total * (1 - 1e-12) or _ == _MAX_SUBSTEPS - 1:
             dn = total - done
         # the midpoint rule: the rates at half the sub-step (hardening slows them within it)
-        dg, q, _slope = _rates(e, g + 0.5 * dn * dg, loads, w, params)
+        dg, q, _slope = _rates(e, g + 0.5 * dn * dg, st, params)
         g += dg * dn
         dz -= np.diff(q) * dn / dy
         done += dn
