@@ -98,6 +98,17 @@ PASSAGES = bounded(1, 10_000, "passages", integer=True)
 YEARS = bounded(0.0, 50.0, "years (a turnout's life)", lo_open=True)
 
 
+def _mgt_list(text: str) -> list[float]:
+    """An argparse type: MGT values separated by commas, each as ``MGT``, increasing (at most 20)."""
+    parts = [t for t in text.split(",") if t.strip()]
+    if not 1 <= len(parts) <= 20:
+        raise argparse.ArgumentTypeError(f"expected 1 to 20 MGT values separated by commas, got {text[:40]!r}")
+    vals = [MGT(t.strip()) for t in parts]
+    if any(b <= a for a, b in zip(vals[:-1], vals[1:], strict=True)):
+        raise argparse.ArgumentTypeError(f"expected MGT values increasing, got {text[:40]}")
+    return vals
+
+
 def _lazy(module: str, func: str) -> Handler:
     """A handler imported on use, so `--help` stays fast and light."""
     def run(args: argparse.Namespace) -> Any:
@@ -306,6 +317,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: the first survey)")
     p.add_argument("--survey-gap-h", type=bounded(0.0, 24.0 * 365, "h", lo_open=True), default=6.0, metavar="H",
                    help="scans further apart than H hours belong to different surveys (default 6)")
+    p.add_argument("--recalibrate", action="store_true",
+                   help="fit the crossing steel's wear coefficient and ratchet rate to the series (needs --traffic "
+                   "and --turnout) and forecast the profile change with its band: the recalibration block")
+    _add_turnout(p)
+    p.add_argument("--forecast-mgt", type=_mgt_list, metavar="M[,M...]",
+                   help="with --recalibrate: MGT after the first survey to forecast the profile change at "
+                   "(default 2 and 4 times the series' span)")
     _add_json(p)
 
     # fleet: handler in turnout_twin/fleet/cli.py
