@@ -216,8 +216,14 @@ def _observations(surveys: list[list[ProfileSection]], model: ProfileModel, tip_
         part = PARTS.index(rail)
         y0, z0 = ref.y_m * 1e3, ref.z_m * 1e3
         band = z0 >= float(np.max(z0)) - gauge_height_mm
-        cells = np.clip(np.searchsorted(sec.edges_m * 1e3, y0, side="right") - 1, 0, sec.cell_part.size - 1)
-        band &= sec.cell_part[cells] == part
+        # the model's change at a scan point is that of the nearest point of the section's reference profile, in
+        # the cell that point lies in (as the evolution's own profile is built: the change is per cell)
+        r = sec.reference
+        r_cells = np.clip(np.searchsorted(sec.edges_m * 1e3, r.y_mm, side="right") - 1, 0, sec.cell_part.size - 1)
+        nearest = np.clip(np.searchsorted(r.y_mm, y0), 1, r.y_mm.size - 1)
+        nearest = np.where(np.abs(y0 - r.y_mm[nearest - 1]) <= np.abs(r.y_mm[nearest] - y0), nearest - 1, nearest)
+        cells = r_cells[nearest]
+        band &= (r.part[nearest] == part) & (np.abs(r.y_mm[nearest] - y0) <= 2.0 * model.settings.cell_mm)
         if int(band.sum()) < 3:
             raise UsageError(f"{ref.source or rail}: {rail} at {pos:g} m: its points do not lie on the modelled "
                              f"{rail} of the section (y {y0.min():.1f}..{y0.max():.1f} mm): scans must be in the "
