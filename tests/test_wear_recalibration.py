@@ -20,6 +20,7 @@ well over 20 seeds, std of z 0.75 and 1.0, but k only within 15 % in 35 %: wear 
 """
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -170,3 +171,29 @@ def test_bad_recalibration_inputs_are_one_clear_line(tmp_path, setup, case, need
     assert "Traceback" not in r.stderr
     assert needle in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) <= 2, r.stderr
+
+
+def test_cli_recalibrate_writes_the_block_with_parameters_and_bands(tmp_path, setup):
+    """profile-damage SCANS --recalibrate end to end (VTI load cases of the 1:15 turnout, 13 s): the
+    block's shape; the values are those of its own loads and traffic rate, not the hidden ones."""
+    secs, cases, st, off = setup
+    xs = XS[:2]
+    truth = hidden_evolution(secs[:2], xs, [replace(cases[0], load_n=cases[0].load_n[:2])],
+                             replace(st, recompute_mm=5.0), F_K, F_C, (0.0, 0.05, 0.15), AXLES_PER_MGT)
+    write_series(tmp_path / "s.csv", [p for p, _ in truth], xs, tip_offset_m=off, mgts=(0.0, 0.05, 0.15),
+                 mgt_per_year=MGT_PER_YEAR, noise_mm=NOISE_MM, seed=7)
+    r = _cli(str(tmp_path / "s.csv"), "--recalibrate", "--turnout", "se_60e1_760_1in15", "--traffic",
+             "manchester_15_profiles", "--forecast-mgt", "0.5,1", "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    rec = doc["recalibration"]
+    assert set(rec["parameters"]) == {"wear_coefficient", "ratchet_rate"}
+    for v in rec["parameters"].values():
+        assert v["std"] > 0 and v["band_2sigma"][0] < v["value"] < v["band_2sigma"][1]
+    assert rec["forecast"]["mgt"] == [0.5, 1.0]
+    assert rec["tip_offset_m"] == pytest.approx(0.15)
+    assert len(rec["surveys"]) == 3 and rec["load_cases"] > 0
+    for s in rec["forecast"]["sections"]:
+        v = s["height_loss_mm"]
+        assert all(lo <= x <= hi for lo, x, hi in zip(v["low"], v["value"], v["high"], strict=True))
+    assert doc["profile_damage"]["source"] == "measured"
