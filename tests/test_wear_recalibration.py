@@ -6,9 +6,10 @@ Gaussian scan noise of a stated sigma (fixed seed), written with the CALIPRI wri
 back through the real reader. The fit starts from the bundled values, not from the truth.
 
 Both the series and the fit freeze the contact tables at the new sections (recompute_mm at its
-largest): with them recomputed as the profile moves, the evolution's output jumps by 10-50 % in
-shape change area for a 3 % change of the ratchet rate (the contact moves between points of the
-nose), a surface no least squares can follow.
+largest): with them recomputed as the profile moves, the evolution's output is not smooth in the
+parameters (a 3 % rise of the ratchet rate moved a section's shape change area by +12 %, its wear
+area by up to a factor 2, not monotonically: docs/physics.md#profile-recalibration), a surface no
+least squares can follow.
 
 Measured (this design, 18 noise seeds 1-5, 7, 11-22, 12 s per fit, 15 evolution runs, 4
 iterations): f_C within 0.3 % of 0.6 in all 18 (sigma(ln f_C) 0.0018, |z| <= 1.92); f_k within
