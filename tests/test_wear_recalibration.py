@@ -198,3 +198,16 @@ def test_cli_recalibrate_writes_the_block_with_parameters_and_bands(tmp_path, se
         v = s["height_loss_mm"]
         assert all(lo <= x <= hi for lo, x, hi in zip(v["low"], v["value"], v["high"], strict=True))
     assert doc["profile_damage"]["source"] == "measured"
+
+
+@pytest.mark.slow   # 13 s: a limitation on record, kept out of the fast tier (the file stays under 60 s)
+@pytest.mark.xfail(strict=True, reason="the fit's frozen-table model cannot follow a series whose own evolution "
+                   "recomputes the contact tables as the profile moves (the forward model as the forecast runs it): "
+                   "measured seed 7: f_k = 10.65 (truth 1.6), f_C = 0.0498 (truth 0.6), z = 74 and -60, s = 0.033 mm "
+                   "for 0.015 mm of noise (the misfit shows in s); noise-free: f_k 10.60, f_C 0.0498, s 0.030 mm")
+def test_recovers_from_a_series_made_with_recomputed_tables(tmp_path, setup):
+    secs, cases, st, _off = setup
+    truth = hidden_evolution(secs, XS, cases, st, F_K, F_C, list(MGTS), AXLES_PER_MGT)
+    _model, fit = _fit(_series(tmp_path, truth, setup, NOISE_MM), setup)
+    f = np.exp(fit.log_f)
+    assert abs(f[0] / F_K - 1) <= 0.15 and abs(f[1] / F_C - 1) <= 0.15, f
