@@ -4,12 +4,14 @@
    (se_60e1_760_1in15, variable stiffness) under manchester_15_profiles (3.9 MGT a year,
    39 MGT), the condition_based regime, the CLI's defaults (3 samples, 3 dip groups);
    target: at most 60 s on the 2-core machine;
-2. a compare of 4 scenarios (baseline, usp_retrofit, speed_restriction, traffic_growth)
+2. the same plan with rail profile damage (the crossing's profiles evolved on the do-nothing
+   forecast): target at most 2x the plan without it, measured in the same run [issue 30];
+3. a compare of 4 scenarios (baseline, usp_retrofit, speed_restriction, traffic_growth)
    on the same turnout, 10 years, 1 sample each.
 
 Reports wall time, forecast steps, VTI passages and the plan's numbers.
 
-    PYTHONPATH=. python bench/bench_plan.py [--samples 3] [--dip-groups 3] [--skip-compare]
+    PYTHONPATH=. python bench/bench_plan.py [--samples 3] [--dip-groups 3] [--skip-compare] [--skip-profile]
 """
 from __future__ import annotations
 
@@ -52,6 +54,7 @@ def main() -> None:
     ap.add_argument("--years", type=float, default=10.0)
     ap.add_argument("--dip-groups", type=int, default=3, help="dip groups (the CLI's default 3)")
     ap.add_argument("--skip-compare", action="store_true")
+    ap.add_argument("--skip-profile", action="store_true", help="leave out the plan with rail profile damage")
     a = ap.parse_args()
     t, tr = load_turnout(a.turnout), load_traffic(a.traffic)
     print(f"cores: {os.cpu_count()}, load {os.getloadavg()[0]:.2f}")
@@ -84,6 +87,17 @@ def main() -> None:
                "", data="model"),
         figure("first intervention", f"{first.get('kind', '-')} at {first.get('mgt', '-')} MGT", "", data="model"),
     ]
+    if not a.skip_profile:
+        t0 = time.perf_counter()
+        pdoc = run_plan(t, tr, settings=PlanSettings(years=a.years, samples=a.samples, dip_groups=a.dip_groups,
+                                                          start_date=dt.date(2027, 1, 1), profile_damage=True))
+        t_prof = time.perf_counter() - t0
+        first_p = pdoc["first_profile_intervention"] or {}
+        print(f"plan with rail profile damage: {t_prof:.1f} s = {t_prof / wall:.2f} x the plan without it "
+              f"(target <= 2x); first rail profile intervention: {first_p.get('kind', 'none')} "
+              f"{first_p.get('date', '')}")
+        figs.append(figure("10-year plan with rail profile damage, against the plan without it",
+                           round(t_prof / wall, 2), "x", target="<= 2 x", met=t_prof <= 2.0 * wall))
     if not a.skip_compare:
         t0 = time.perf_counter()
         scen = [load_scenario(n) for n in ("baseline", "usp_retrofit", "speed_restriction", "traffic_growth")]
