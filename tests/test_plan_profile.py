@@ -237,9 +237,9 @@ def test_cli_plan_with_a_profile_forecast_file(tmp_path) -> None:
 @pytest.mark.xfail(strict=True, reason="must-show of issue 30 not met: with --profile-damage the plan has the "
                                        "forecast's block (rail_profile_source 'forecast'), but its do-nothing "
                                        "forecast stops at 6.67 MGT (peak contact force 500 kN, model validity) and "
-                                       "by then no profile limit is reached: nose height loss 0.86 mm at 4 MGT "
-                                       "(alert 3 mm, weld repair), RCF index 0.063 (alert 0.5, grinding); the plan "
-                                       "names crossing_repair and tamping only (434 s wall, 2 loaded cores)")
+                                       "by then no profile limit is reached: nose height loss 0.69 mm at 4 MGT "
+                                       "(alert 3 mm, weld repair), RCF index 0.062 (alert 0.5, grinding); the plan "
+                                       "names crossing_repair and tamping only")
 def test_six2023_ten_year_plan_names_a_crossing_profile_intervention_with_date_and_band() -> None:
     from turnout_twin.plan.commands import plan_document
     doc = plan_document("se_60e1_760_1in15", "manchester_15_profiles", years=10.0, samples=1,

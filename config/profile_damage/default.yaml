@@ -12,8 +12,12 @@ lateral_mm: [-2.0, 0.0, 2.0]
 lateral_weights: [0.25, 0.5, 0.25]
 cell_mm: 0.25          # lateral grid of the sections
 smoothing_mm: 2.0      # each update's change is smoothed (area kept) over about this length: the patches' scale
-recompute_mm: 0.1          # the contact tables are recomputed once the profile moved this much since the last ones
-step_mm: 0.05         # adaptive updates: each moves a section by about this much (a step moving it twice as far is made again, shorter)
+# Resolution of the march (docs/physics.md#profile-evolution, convergence): the tables' pressures are those of the
+# profile when they were made, so a ratchet between recomputations runs at the pressure of a less conformal
+# profile. At 0.1 / 0.05 mm the nose's shape change came out 1.6-1.9x that of a 4x finer march; at 0.01 / 0.01
+# mm it is within 4-16 % of it (se_60e1_760_1in15 under manchester_15_profiles, 1-2 MGT), at 1.6x the cost.
+recompute_mm: 0.01     # the contact tables are recomputed once the profile moved this much since the last ones
+step_mm: 0.01          # adaptive updates: each moves a section by about this much (a step moving it twice as far is made again, shorter)
 first_step_axles: 200  # the first update's axle passes (the next ones sized from the change they made)
 materials:
   crossing_nose: r350ht
