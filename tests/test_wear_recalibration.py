@@ -5,11 +5,11 @@ bundled wear coefficient and ratchet rate (the forward model only, materials sca
 Gaussian scan noise of a stated sigma (fixed seed), written with the CALIPRI writer and read
 back through the real reader. The fit starts from the bundled values, not from the truth.
 
-Both the series and the fit freeze the contact tables at the new sections (recompute_mm at its
-largest): with them recomputed as the profile moves, the evolution's output is not smooth in the
-parameters (a 3 % rise of the ratchet rate moved a section's shape change area by +12 %, its wear
-area by up to a factor 2, not monotonically: docs/physics.md#profile-recalibration), a surface no
-least squares can follow.
+Most tests here are the fit's self-inversion on a smooth model: the series and the fit both freeze
+the contact tables at the new sections (recompute_mm at its largest). That model is not the
+forecast's: with stale tables the ratchet never shakes down (33 mm^2 of nose shape change at 1.2 MGT
+against 2.2 mm^2 with tables that follow the profile). The must-show on the forecast's own model
+(tables recomputed as the profile moves, the fit's default) is the strict xfail at the end.
 
 Measured (this design, 18 noise seeds 1-5, 7, 11-22, 12 s per fit, 15 evolution runs, 4
 iterations): f_C within 0.3 % of 0.6 in all 18 (sigma(ln f_C) 0.0018, |z| <= 1.92); f_k within
@@ -74,11 +74,11 @@ def _series(tmp_path, truth, setup, noise_mm, seed=7):
     return read_profile_series(path)
 
 
-def _fit(scans, setup):
+def _fit(scans, setup, frozen=True):
     from turnout_twin.wear.recalibration import ProfileModel, fit_profile_parameters
     from turnout_twin.wear.surveys import mgt_from_traffic
     secs, cases, st, off = setup
-    model = ProfileModel(secs, XS, cases, st, AXLES_PER_MGT)
+    model = ProfileModel(secs, XS, cases, st, AXLES_PER_MGT, freeze_tables=frozen)
     t0 = min(s.time_ns for s in scans)
     fit = fit_profile_parameters(scans, model, tip_offset_m=off, mgt_of=mgt_from_traffic(MGT_PER_YEAR, t0))
     return model, fit
@@ -200,14 +200,17 @@ def test_cli_recalibrate_writes_the_block_with_parameters_and_bands(tmp_path, se
     assert doc["profile_damage"]["source"] == "measured"
 
 
-@pytest.mark.slow   # 13 s: a limitation on record, kept out of the fast tier (the file stays under 60 s)
-@pytest.mark.xfail(strict=True, reason="the fit's frozen-table model cannot follow a series whose own evolution "
-                   "recomputes the contact tables as the profile moves (the forward model as the forecast runs it): "
-                   "measured seed 7: f_k = 10.65 (truth 1.6), f_C = 0.0498 (truth 0.6), z = 74 and -60, s = 0.033 mm "
-                   "for 0.015 mm of noise (the misfit shows in s); noise-free: f_k 10.60, f_C 0.0498, s 0.030 mm")
+@pytest.mark.slow   # a limitation on record, kept out of the fast tier
+@pytest.mark.xfail(strict=True, reason="issue 30 must-show on the forecast's own evolution (tables recomputed as "
+                   "the profile moves, fit and series): measured seed 7, finite differences 0.3 in log space: "
+                   "f_k = 1.83 (+14 %), f_C = 0.606 (+1 %), within 15 %, but std(ln f_k) 0.040 puts the truth 3.4 "
+                   "sigma off: the band holds the scan noise, not the jitter the tables' recomputations put into "
+                   "the model (at 0.03 the fit stopped at the bundled values, 22 and 68 sigma off)")
 def test_recovers_from_a_series_made_with_recomputed_tables(tmp_path, setup):
     secs, cases, st, _off = setup
     truth = hidden_evolution(secs, XS, cases, st, F_K, F_C, list(MGTS), AXLES_PER_MGT)
-    _model, fit = _fit(_series(tmp_path, truth, setup, NOISE_MM), setup)
+    _model, fit = _fit(_series(tmp_path, truth, setup, NOISE_MM), setup, frozen=False)
     f = np.exp(fit.log_f)
     assert abs(f[0] / F_K - 1) <= 0.15 and abs(f[1] / F_C - 1) <= 0.15, f
+    z = (fit.log_f - np.log([F_K, F_C])) / fit.std_log
+    assert np.all(np.abs(z) <= 2.0), z

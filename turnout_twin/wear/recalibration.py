@@ -64,6 +64,9 @@ POSITION_TOLERANCE_M = 1e-3
 MAX_LOG_FACTOR = 3.0
 #: the recompute threshold of a frozen-table model: the largest the profile-damage config allows
 FROZEN_RECOMPUTE_MM = 5.0
+#: the finite-difference steps (log space) of the fit's Jacobian, with frozen and with following tables
+FD_STEP_FROZEN = 0.03
+FD_STEP_FOLLOWING = 0.3
 
 
 def nose_tip_offset_m(crossing_ratio: float, blunt_width_m: float = 0.01) -> float:
@@ -92,7 +95,9 @@ class ProfileModel:
     cases: Sequence[LoadCase]
     settings: EvolutionSettings
     axles_per_mgt: float
-    freeze_tables: bool = True
+    # False: the forecast's own evolution (tables recomputed as the profile moves); True: the new
+    # sections' tables for every run (a smooth model, but one that never shakes down)
+    freeze_tables: bool = False
     runs: int = 0
     wall_time_s: float = 0.0
     _tables: list[Any] | None = None
@@ -263,7 +268,7 @@ def fit_profile_parameters(scans: Sequence[ProfileSection], model: ProfileModel,
                            survey_mgt: Sequence[float] | None = None, mgt_of: Callable[[int], float] | None = None,
                            gap_s: float = SERIES_GAP_S, noise_mm: float | None = None,
                            gauge_height_mm: float = GAUGE_HEIGHT_MM, max_iterations: int = 8,
-                           fd_step: float = 0.03, tolerance: float = 2e-3) -> ProfileFit:
+                           fd_step: float | None = None, tolerance: float = 2e-3) -> ProfileFit:
     """Fit (ln f_k, ln f_C) to a CALIPRI series (module doc). Survey MGT from ``survey_mgt`` (one per
     survey, the first the reference) or ``mgt_of`` (time in ns -> MGT, e.g. a traffic's rate).
 
@@ -273,6 +278,10 @@ def fit_profile_parameters(scans: Sequence[ProfileSection], model: ProfileModel,
     """
     t0 = time.perf_counter()
     runs0 = model.runs
+    if fd_step is None:
+        # the tables' recomputations make the forecast's evolution jagged on a small scale in the
+        # parameters: a difference over 30 % in the multiplier sees the trend through it
+        fd_step = FD_STEP_FROZEN if model.freeze_tables else FD_STEP_FOLLOWING
     if not scans:
         raise UsageError("no profile scans in the series")
     surveys = split_surveys(scans, gap_s)
