@@ -294,7 +294,10 @@ def test_compare_with_profile_damage_sets_the_supports_side_by_side(tmp_path) ->
         assert nose["shape_change_area_mm2"] > nose["wear_area_mm2"] > 0
         assert 0.05 < nose["height_loss_mm"] < 3.0
     # the pads move the P1 peak a lot (252 against 389 kN when written) and the profiles by far less
+    # (nose height loss 0.551 against 0.617 mm, RCF index 0.020 against 0.030), in the order of [Six 2023]:
+    # more change on the stiffer support
     assert soft["peak_contact_force_kn"] < 0.8 * stiff["peak_contact_force_kn"]
     ratio = a["crossing_nose"]["height_loss_mm"] / b["crossing_nose"]["height_loss_mm"]
-    assert 0.7 < ratio < 1.4 and ratio != 1.0
+    assert 0.7 < ratio < 1.0
+    assert a["crossing_nose"]["rcf_index"] < b["crossing_nose"]["rcf_index"]
     assert "nose dh mm @" in proc.stderr
