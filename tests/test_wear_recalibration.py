@@ -9,7 +9,7 @@ Most tests here are the fit's self-inversion on a smooth model: the series and t
 the contact tables at the new sections (recompute_mm at its largest). That model is not the
 forecast's: with stale tables the ratchet never shakes down (33 mm^2 of nose shape change at 1.2 MGT
 against 2.2 mm^2 with tables that follow the profile). The must-show on the forecast's own model
-(tables recomputed as the profile moves, the fit's default) is the strict xfail at the end.
+(tables recomputed as the profile moves, the fit's default) is the last test (its band cluster-robust over the scanned sections).
 
 Measured (this design, 18 noise seeds 1-5, 7, 11-22, 12 s per fit, 15 evolution runs, 4
 iterations): f_C within 0.3 % of 0.6 in all 18 (sigma(ln f_C) 0.0018, |z| <= 1.92); f_k within
@@ -200,13 +200,11 @@ def test_cli_recalibrate_writes_the_block_with_parameters_and_bands(tmp_path, se
     assert doc["profile_damage"]["source"] == "measured"
 
 
-@pytest.mark.slow   # a limitation on record, kept out of the fast tier
-@pytest.mark.xfail(strict=True, reason="issue 30 must-show on the forecast's own evolution (tables recomputed as "
-                   "the profile moves, fit and series): measured seed 7, finite differences 0.3 in log space: "
-                   "f_k = 1.83 (+14 %), f_C = 0.606 (+1 %), within 15 %, but std(ln f_k) 0.040 puts the truth 3.4 "
-                   "sigma off: the band holds the scan noise, not the jitter the tables' recomputations put into "
-                   "the model (at 0.03 the fit stopped at the bundled values, 22 and 68 sigma off)")
-def test_recovers_from_a_series_made_with_recomputed_tables(tmp_path, setup):
+@pytest.mark.slow
+def test_recovers_from_the_forecasts_own_evolution_within_15pct_and_2sigma(tmp_path, setup):
+    """Issue 30's must-show on the forecast's evolution (tables recomputed as the profile moves, in the
+    series and the fit). Measured (seeds 7, 1, 2): f_k 1.83 / 1.68 / 1.78 for 1.6, f_C 0.606 / 0.619 /
+    0.621 for 0.6; the i.i.d. band alone put seed 7's k 3.4 sigma off, the cluster-robust one 1.6."""
     secs, cases, st, _off = setup
     truth = hidden_evolution(secs, XS, cases, st, F_K, F_C, list(MGTS), AXLES_PER_MGT)
     _model, fit = _fit(_series(tmp_path, truth, setup, NOISE_MM), setup, frozen=False)

@@ -264,6 +264,38 @@ def _residuals(obs: list[_Obs], run: list[Any]) -> np.ndarray:
     return np.concatenate(out)
 
 
+def _group_sizes(obs: list[_Obs], run: list[Any]) -> list[int]:
+    """How many of the whitened residuals each observation (a scanned section) gives, in their order."""
+    return [int(_residuals([o], run).size) for o in obs]
+
+
+def _covariance(bread: np.ndarray, s2: float, jac: np.ndarray, r: np.ndarray, sizes: list[int]) -> np.ndarray:
+    """The fit's covariance (log space): per parameter the larger of the two standard deviations, the
+    i.i.d. s^2 (J^T J)^-1 and the cluster-robust one with the scanned sections as clusters, with the
+    latter's correlation.
+
+    Why the clusters: the misfit of the forecast's evolution is correlated within a section (a table
+    recomputation shifts a whole section's change), so the residuals are not independent and the i.i.d.
+    band holds the scan noise only (docs/physics.md#profile-recalibration). The sandwich
+    G / (G - 1) B (sum_g J_g^T r_g r_g^T J_g) B over G clusters [Liang 1986] carries it; with few clusters
+    it is itself noisy, hence the larger of the two."""
+    iid = s2 * bread
+    g = len(sizes)
+    if g < 3 or sum(sizes) != r.size:
+        return iid
+    meat = np.zeros((jac.shape[1], jac.shape[1]))
+    start = 0
+    for n in sizes:
+        u = jac[start:start + n].T @ r[start:start + n]
+        meat += np.outer(u, u)
+        start += n
+    cl = g / (g - 1) * bread @ meat @ bread
+    sd_cl = np.sqrt(np.clip(np.diag(cl), 0.0, None))
+    sd = np.maximum(np.sqrt(np.diag(iid)), sd_cl)
+    corr = cl / np.outer(sd_cl, sd_cl) if np.all(sd_cl > 0) else np.eye(sd.size)
+    return corr * np.outer(sd, sd)
+
+
 def fit_profile_parameters(scans: Sequence[ProfileSection], model: ProfileModel, *, tip_offset_m: float,
                            survey_mgt: Sequence[float] | None = None, mgt_of: Callable[[int], float] | None = None,
                            gap_s: float = SERIES_GAP_S, noise_mm: float | None = None,
@@ -341,10 +373,11 @@ def fit_profile_parameters(scans: Sequence[ProfileSection], model: ProfileModel,
     m = r.size
     s2 = ssr / max(m - 2, 1) if noise_mm is None else float(noise_mm) ** 2
     try:
-        cov = s2 * np.linalg.inv(jac.T @ jac)
+        bread = np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
         raise UsageError("the series does not identify both parameters (the model's change does not depend on "
                          "one of them at the scanned sections): scan where the wheels run, over more MGT") from None
+    cov = _covariance(bread, s2, jac, r, _group_sizes(obs, model.run(theta, rel)))
     mat = CrossingEvolution(model.sections, model.xs_m, model.cases, model.settings).materials[PARTS[0]]
     assert mat.plasticity is not None
     return ProfileFit(log_f=theta, cov_log=cov,
