@@ -308,10 +308,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dip-groups", type=GROUPS, metavar="G", help="merge the traffic's dips into G groups (speed)")
     _add_json(p)
 
-    # profile-damage: handler in turnout_twin/wear/surveys.py (docs/interfaces.md#profile-damage)
+    # profile-damage: handler in turnout_twin/forecast/cli.py (docs/interfaces.md#profile-damage)
     p = add("profile-damage", "measured rail profile damage of a CALIPRI series: per section and survey, worn and "
             "shape change area, height loss, side wear against the first survey",
-            _lazy("turnout_twin.wear.surveys", "run_profile_damage_cli"))
+            _lazy("turnout_twin.forecast.cli", "run_profile_damage_cli"))
     p.add_argument("scans", metavar="SCANS", help="a CALIPRI export, a folder of exports and bags, or a bag")
     p.add_argument("--traffic", metavar="CFG", help="traffic config: the surveys' MGT at its rate (path or bundled name)")
     p.add_argument("--start-mgt", type=bounded(0.0, 500.0, "MGT"), default=0.0, metavar="M",

@@ -1,4 +1,4 @@
-"""CLI adapters of ``turnout-twin forecast`` and ``turnout-twin recalibrate``: the parsed
+"""CLI adapters of ``turnout-twin forecast``, ``recalibrate`` and ``profile-damage``: the parsed
 arguments (already range-checked by the parser) become a call of
 ``turnout_twin.forecast.commands``; without ``--json`` a summary line goes to stderr."""
 from __future__ import annotations
@@ -9,7 +9,7 @@ from typing import Any
 
 from .commands import DEFAULT_SAMPLES, forecast_document, recalibrate_document
 
-__all__ = ["run_forecast", "run_recalibrate"]
+__all__ = ["run_forecast", "run_recalibrate", "run_profile_damage_cli"]
 
 
 def run_forecast(args: argparse.Namespace) -> dict[str, Any]:
@@ -39,3 +39,31 @@ def run_recalibrate(args: argparse.Namespace) -> dict[str, Any]:
         pars = ", ".join(f"{k} {v['value']:.4g} +- {v['std']:.2g} {v['unit']}" for k, v in out["parameters"].items())
         print(f"{pars}; rmse {out['fit']['rmse']:.3f} mm", file=sys.stderr)
     return out
+
+
+def run_profile_damage_cli(args: Any) -> dict[str, Any]:
+    """``profile-damage SCANS [--traffic CFG] [--start-mgt M] [--start-date D] [--json]``."""
+    from turnout_twin.wear.surveys import profile_damage_document
+    if getattr(args, "recalibrate", False):
+        from .profile_recalibration import recalibration_document
+        rec = recalibration_document(args.scans, turnout=args.turnout, traffic=args.traffic,
+                                     start_mgt=args.start_mgt or 0.0, start_date=args.start_date,
+                                     gap_h=args.survey_gap_h, forecast_mgt=args.forecast_mgt)
+    doc = profile_damage_document(args.scans, traffic=args.traffic, start_mgt=args.start_mgt or 0.0,
+                                  start_date=args.start_date, gap_h=args.survey_gap_h)
+    if getattr(args, "recalibrate", False):
+        doc["recalibration"] = rec
+    if not args.json:
+        b = doc["profile_damage"]
+        print(f"{len(b['surveys'])} surveys from {b['reference_date']}, {len(b['sections'])} sections", file=sys.stderr)
+        for row in b["sections"]:
+            h, w, s = row["height_loss_mm"][-1], row["wear_area_mm2"][-1], row["shape_change_area_mm2"][-1]
+            print(f"  {row['rail']:<14} x {row['x_m']:7.3f} m: height loss "
+                  + ("-" if h is None else f"{h:.2f} mm") + ", wear " + ("-" if w is None else f"{w:.2f} mm2")
+                  + ", shape change " + ("-" if s is None else f"{s:.2f} mm2"), file=sys.stderr)
+        if "recalibration" in doc:
+            for name, v in doc["recalibration"]["parameters"].items():
+                lo, hi = v["band_2sigma"]
+                print(f"  {name}: {v['value']:.4g} +- {v['std']:.2g} {v['unit']} (x{v['factor']:.3f} the bundled "
+                      f"value; 2-sigma {lo:.4g}..{hi:.4g})", file=sys.stderr)
+    return doc

@@ -259,31 +259,3 @@ def profile_damage_document(scans: str, *, traffic: str | None = None, start_mgt
         mgt_of = mgt_from_traffic(tr.mgt_per_year, t0, start_mgt)
     block = measured_profile_damage(secs, gap_s=gap_h * 3600.0, mgt_of=mgt_of)
     return {"scans": str(scans), "traffic": traffic, "scans_read": len(secs), "profile_damage": block}
-
-
-def run_profile_damage_cli(args: Any) -> dict[str, Any]:
-    """``profile-damage SCANS [--traffic CFG] [--start-mgt M] [--start-date D] [--json]``."""
-    import sys
-    if getattr(args, "recalibrate", False):
-        from turnout_twin.wear.recalibration import recalibration_document
-        rec = recalibration_document(args.scans, turnout=args.turnout, traffic=args.traffic,
-                                     start_mgt=args.start_mgt or 0.0, start_date=args.start_date,
-                                     gap_h=args.survey_gap_h, forecast_mgt=args.forecast_mgt)
-    doc = profile_damage_document(args.scans, traffic=args.traffic, start_mgt=args.start_mgt or 0.0,
-                                  start_date=args.start_date, gap_h=args.survey_gap_h)
-    if getattr(args, "recalibrate", False):
-        doc["recalibration"] = rec
-    if not args.json:
-        b = doc["profile_damage"]
-        print(f"{len(b['surveys'])} surveys from {b['reference_date']}, {len(b['sections'])} sections", file=sys.stderr)
-        for row in b["sections"]:
-            h, w, s = row["height_loss_mm"][-1], row["wear_area_mm2"][-1], row["shape_change_area_mm2"][-1]
-            print(f"  {row['rail']:<14} x {row['x_m']:7.3f} m: height loss "
-                  + ("-" if h is None else f"{h:.2f} mm") + ", wear " + ("-" if w is None else f"{w:.2f} mm2")
-                  + ", shape change " + ("-" if s is None else f"{s:.2f} mm2"), file=sys.stderr)
-        if "recalibration" in doc:
-            for name, v in doc["recalibration"]["parameters"].items():
-                lo, hi = v["band_2sigma"]
-                print(f"  {name}: {v['value']:.4g} +- {v['std']:.2g} {v['unit']} (x{v['factor']:.3f} the bundled "
-                      f"value; 2-sigma {lo:.4g}..{hi:.4g})", file=sys.stderr)
-    return doc
