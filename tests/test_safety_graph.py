@@ -182,10 +182,11 @@ def test_a_full_disk_ends_the_replay_within_seconds_naming_the_cause(bag, params
         assert len(lines) == 1 and "error:" in lines[0], err.read_text()
         assert "no space left" in lines[0].lower() or "No space left" in lines[0], lines[0]
         # which writer meets the full disk first (the stiffness worker's or the forecast node's state
-        # file) depends on the timing; either way the line names the node and the cause
+        # file), and in which thread, depends on the timing; either way the line names the node and the
+        # cause, with the exit code of the one table: 3 a worker thread died, 1 an OSError in the node
         import re
-        assert (re.search(r"node (stiffness|forecast) exited with code [34] \(log: .*\): (its worker thread died"
-                          r"|it failed): ", lines[0])
+        assert (re.search(r"node (stiffness|forecast) exited with code (3 \(log: .*\): its worker thread died"
+                          r"|1 \(log: .*\): it failed \(the line above in its log\)): ", lines[0])
                 if not composed else "the composed graph stopped: OSError: [Errno 28]" in lines[0]), lines[0]
         text = err.read_text()
         # noticed at the first write that fails, not after a stall timeout (120 s) or never
