@@ -280,7 +280,8 @@ def test_compare_with_profile_damage_sets_the_supports_side_by_side(tmp_path) ->
     import sys
     proc = subprocess.run([sys.executable, "-m", "turnout_twin.cli", "compare", "--turnout", "se_60e1_760_1in15",
                            "--traffic", "manchester_15_profiles", "--scenario", "soft_crossing_support",
-                           "--scenario", "stiff_crossing_support", "--years", "0.5", "--profile-damage", "--json"],
+                           "--scenario", "stiff_crossing_support", "--years", "0.5", "--profile-damage", "--json",
+                           "--out", str(tmp_path / "cmp")],
                           capture_output=True, text=True, timeout=880)
     assert proc.returncode == 0, proc.stderr[-2000:]
     doc = json.loads(proc.stdout)
@@ -301,3 +302,8 @@ def test_compare_with_profile_damage_sets_the_supports_side_by_side(tmp_path) ->
     assert 0.7 < ratio < 1.0
     assert a["crossing_nose"]["rcf_index"] < b["crossing_nose"]["rcf_index"]
     assert "nose dh mm @" in proc.stderr
+    # and in the report a person opens: the nose's figures per scenario in its table
+    page = (tmp_path / "cmp" / "report.html").read_text()
+    assert f"nose height loss, mm at {a['mgt']:g} MGT" in page
+    assert f"<td>{a['crossing_nose']['height_loss_mm']:.3f}</td>" in page
+    assert f"<td>{b['crossing_nose']['rcf_index']:.3f}</td>" in page

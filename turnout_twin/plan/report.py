@@ -164,15 +164,29 @@ def write_compare_report(out_dir: str | Path, doc: dict[str, Any]) -> Path:
     png = compare_figure_png(doc)
     (out / "compare.png").write_bytes(png)
     img = base64.b64encode(png).decode("ascii")
-    rows = [(str(r["name"]), str(r["description"]), f"{r['first_intervention_kind'] or '-'} {r['first_intervention_date'] or ''}",
-             f"{r['interventions_per_10_years']:g}", f"{r['peak_contact_force_kn']:.0f}",
-             f"{r['max_ballast_pressure_kpa']:.0f}", str(r["crossing_limit_date"] or "not reached"))
-            for r in doc["scenarios"]]
+    head: tuple[str, ...] = ("scenario", "what", "first intervention", "per 10 years", "peak Q, kN",
+                             "max pressure, kPa", "crossing alert limit")
+    at = next((r["rail_profile_at_common_mgt"] for r in doc["scenarios"] if r.get("rail_profile_at_common_mgt")), None)
+    if at is not None:
+        head += (f"nose height loss, mm at {at['mgt']:g} MGT", "nose shape change, mm^2", "nose RCF index",
+                 "first rail profile intervention")
+    rows = []
+    for r in doc["scenarios"]:
+        row: tuple[str, ...] = (
+            str(r["name"]), str(r["description"]), f"{r['first_intervention_kind'] or '-'} {r['first_intervention_date'] or ''}",
+            f"{r['interventions_per_10_years']:g}", f"{r['peak_contact_force_kn']:.0f}",
+            f"{r['max_ballast_pressure_kpa']:.0f}", str(r["crossing_limit_date"] or "not reached"))
+        if at is not None:
+            nose = (r.get("rail_profile_at_common_mgt") or {}).get("crossing_nose") or {}
+            row += tuple("-" if nose.get(k) is None else f"{nose[k]:.3f}"
+                         for k in ("height_loss_mm", "shape_change_area_mm2", "rcf_index"))
+            kind = r.get("first_profile_intervention_kind")
+            row += (f"{kind} {r.get('first_profile_intervention_date')}" if kind else "none in the horizon",)
+        rows.append(row)
     page = (f"<!doctype html><html><head><meta charset='utf-8'><title>turnout-twin compare</title>{_STYLE}</head><body>"
             f"<h2>Scenarios on {html.escape(doc['turnout'])} ({html.escape(doc['traffic'])}, regime "
             f"{html.escape(doc['regime'])}, {doc['horizon_years']:g} years)</h2>"
-            + _table(rows, ("scenario", "what", "first intervention", "per 10 years", "peak Q, kN", "max pressure, kPa",
-                            "crossing alert limit"))
+            + _table(rows, head)
             + f'<img alt="compare" src="data:image/png;base64,{img}"><pre>{html.escape(format_table(doc))}</pre>'
             "</body></html>")
     path = out / "report.html"
