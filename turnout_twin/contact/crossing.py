@@ -31,6 +31,11 @@ from .profiles import Profile
 PARTS = ("crossing_nose", "wing_rail")
 
 
+#: the nose's blunt tip (m): it is this wide where its width, 1 / N per metre from the intersection
+#: point, would be less (assumption: a 10 mm tip, the usual order of a cast or welded nose)
+NOSE_TIP_WIDTH_M = 0.01
+
+
 @dataclass(frozen=True)
 class CrossingLayout:
     """Across-track layout of a crossing's heads (mm)."""
@@ -53,7 +58,7 @@ class CrossingLayout:
 
     def nose_width_mm(self, x_m: float) -> float:
         g = self.geometry
-        return 1000.0 * min(g.head_width_m, max(0.01, x_m / g.crossing_angle_ratio))
+        return 1000.0 * min(g.head_width_m, max(NOSE_TIP_WIDTH_M, x_m / g.crossing_angle_ratio))
 
 
 def _head(y0: float, width: float, top: float, crown_r: float, corner_r: float, n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -32,7 +32,7 @@ def recalibration_document(scans: str, *, turnout: str | None, traffic: str | No
     from turnout_twin.config import load_traffic, load_turnout
     from turnout_twin.lateral.params import load_switch_layout
     from turnout_twin.lateral.passage import wheel_set
-    from turnout_twin.wear.evolution import crossing_sections, load_evolution_settings
+    from turnout_twin.wear.evolution import MAX_SECTION_M, crossing_sections, load_evolution_settings
     from turnout_twin.wear.surveys import mgt_from_traffic, parse_date_ns, read_profile_series
 
     from .profile_damage import crossing_load_cases
@@ -59,9 +59,10 @@ def recalibration_document(scans: str, *, turnout: str | None, traffic: str | No
     _t, lay = load_switch_layout(t.name)
     off = nose_tip_offset_m(lay.crossing_ratio)
     xs = tuple(sorted({round(float(s.position_m) + off, 6) for s in crossing}))
-    if xs[0] <= 0 or xs[-1] > 5.0:
+    if xs[0] <= 0 or xs[-1] > MAX_SECTION_M:
         raise UsageError(f"{scans}: crossing sections at {xs[0] - off:g}..{xs[-1] - off:g} m from the nose tip: "
-                         f"the evolution models 0..5 m after the intersection point ({off:g} m before the tip)")
+                         f"the evolution models 0..{MAX_SECTION_M:g} m after the intersection point ({off:g} m "
+                         "before the tip)")
     t0 = parse_date_ns(start_date) if start_date else min(s.time_ns for s in secs)
     mgt_of = mgt_from_traffic(tr.mgt_per_year, t0, start_mgt)
     new_wheel = wheel_set("S1002")[0][1]
@@ -76,5 +77,6 @@ def recalibration_document(scans: str, *, turnout: str | None, traffic: str | No
     out["forecast"] = forecast_band(model, fit, fm)
     out["tip_offset_m"] = off
     out["load_cases"] = len(cases)
-    out["frozen"] = "the contact tables of the new sections (computed once, shared by every evolution run)"
+    out["contact_tables"] = ("of the new sections, computed once and shared by every evolution run" if model.freeze_tables
+                             else "recomputed as each run's profile moves (the forecast's evolution)")
     return out

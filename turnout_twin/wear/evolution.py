@@ -41,11 +41,14 @@ from .plasticity import PlasticLoad, plastic_load, plastic_step, rcf_ratchet_ind
 from .profile_damage import GAUGE_HEIGHT_MM, profile_damage
 from .section import worn_depth_on_grid
 
-__all__ = ["EvolutionSettings", "LoadCase", "CrossingEvolution", "load_evolution_settings", "crossing_sections"]
+__all__ = ["EvolutionSettings", "LoadCase", "CrossingEvolution", "load_evolution_settings", "crossing_sections",
+           "MAX_SECTION_M"]
 
 _KIND = "profile_damage"
 #: the shortest update (axle passes) the adaptive march takes
 MIN_STEP_AXLES = 10.0
+#: sections lie at most this far after the intersection point (m): the crossing's damage zone and beyond
+MAX_SECTION_M = 5.0
 
 
 @dataclass(frozen=True)
@@ -76,9 +79,9 @@ def load_evolution_settings(name_or_path: str | os.PathLike[str] = "default") ->
     top = mapping(root, ("source", "sections", "wheels", "lateral_mm", "lateral_weights", "cell_mm",
                          "smoothing_mm", "recompute_mm", "step_mm", "first_step_axles", "materials"))
     sec = mapping(top["sections"], ("from_m", "to_m", "step_m"))
-    lo = number(sec["from_m"], gt=0.0, le=5.0)
-    hi = number(sec["to_m"], ge=lo, le=5.0)
-    step = number(sec["step_m"], gt=0.0, le=5.0)
+    lo = number(sec["from_m"], gt=0.0, le=MAX_SECTION_M)
+    hi = number(sec["to_m"], ge=lo, le=MAX_SECTION_M)
+    step = number(sec["step_m"], gt=0.0, le=MAX_SECTION_M)
     xs = tuple(round(float(x), 6) for x in np.arange(lo, hi + step / 2, step))
     if len(xs) > 200:
         raise sec["step_m"].fail("a step that gives at most 200 sections", step)

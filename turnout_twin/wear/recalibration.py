@@ -27,8 +27,9 @@ evolution run with its own contact tables (recomputed as its profile moves, ``re
 
 Method: Gauss-Newton with Levenberg damping on (ln f_k, ln f_C) from the bundled values (0, 0),
 forward finite differences (``fd_step`` in log space) for the Jacobian: three evolution runs per
-iteration. Standard deviations: cov = s^2 (J^T J)^-1 at the optimum, s^2 = SSR / (m - 2) of the
-whitened residuals (or the stated scan noise squared); the 2-sigma band is exp(ln f +- 2 sigma)
+iteration. Standard deviations: per parameter the larger of s^2 (J^T J)^-1 at the optimum (s^2 =
+SSR / (m - 2) of the whitened residuals, or the stated scan noise squared) and the cluster-robust
+sandwich over the scanned sections (:func:`_covariance`); the 2-sigma band is exp(ln f +- 2 sigma)
 times the bundled value. The forecast band runs the evolution at the fit and at +-2 sigma along
 the covariance's principal axes (five runs) and reports the low and high of height loss and shape
 change area per section at the forecast's MGT.
@@ -43,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from turnout_twin.contact.crossing import PARTS
+from turnout_twin.contact.crossing import NOSE_TIP_WIDTH_M, PARTS
 from turnout_twin.contact.profiles import Profile
 from turnout_twin.ingest.calipri import ProfileSection, format_time
 from turnout_twin.inputs import UsageError
@@ -51,7 +52,7 @@ from turnout_twin.inputs import UsageError
 from .evolution import CrossingEvolution, EvolutionSettings, LoadCase
 from .materials import Material
 from .profile_damage import GAUGE_HEIGHT_MM
-from .surveys import SERIES_GAP_S, split_surveys
+from .surveys import SERIES_GAP_S, by_section, split_surveys
 
 __all__ = ["ProfileModel", "ProfileFit", "scaled_materials", "fit_profile_parameters", "forecast_band",
            "nose_tip_offset_m"]
@@ -69,7 +70,7 @@ FD_STEP_FROZEN = 0.03
 FD_STEP_FOLLOWING = 0.3
 
 
-def nose_tip_offset_m(crossing_ratio: float, blunt_width_m: float = 0.01) -> float:
+def nose_tip_offset_m(crossing_ratio: float, blunt_width_m: float = NOSE_TIP_WIDTH_M) -> float:
     """The nose tip's distance after the intersection point: where the nose is ``blunt_width_m`` wide
     (its width grows by 1 / N per metre from the intersection point, :class:`CrossingLayout`)."""
     return float(blunt_width_m * crossing_ratio)
@@ -197,12 +198,7 @@ class ProfileFit:
 
 def _observations(surveys: list[list[ProfileSection]], model: ProfileModel, tip_offset_m: float,
                   gauge_height_mm: float) -> tuple[list[_Obs], list[dict[str, Any]]]:
-    keyed = []
-    for sv in surveys:
-        d: dict[tuple[str, float], ProfileSection] = {}
-        for s in sv:
-            d[(s.rail, round(float(s.position_m), 6))] = s
-        keyed.append(d)
+    keyed = [by_section(sv) for sv in surveys]
     xs = np.asarray(model.xs_m, dtype=float)
     obs: list[_Obs] = []
     ignored: list[dict[str, Any]] = []
@@ -262,11 +258,6 @@ def _residuals(obs: list[_Obs], run: list[Any]) -> np.ndarray:
                 continue
             out.append(col + (1.0 / math.sqrt(1.0 + m) - 1.0) * col.mean())
     return np.concatenate(out)
-
-
-def _group_sizes(obs: list[_Obs], run: list[Any]) -> list[int]:
-    """How many of the whitened residuals each observation (a scanned section) gives, in their order."""
-    return [int(_residuals([o], run).size) for o in obs]
 
 
 def _covariance(bread: np.ndarray, s2: float, jac: np.ndarray, r: np.ndarray, sizes: list[int]) -> np.ndarray:
@@ -377,7 +368,8 @@ def fit_profile_parameters(scans: Sequence[ProfileSection], model: ProfileModel,
     except np.linalg.LinAlgError:
         raise UsageError("the series does not identify both parameters (the model's change does not depend on "
                          "one of them at the scanned sections): scan where the wheels run, over more MGT") from None
-    cov = _covariance(bread, s2, jac, r, _group_sizes(obs, model.run(theta, rel)))
+    # the residuals of an observation: one per measured later-survey value of its points (_residuals)
+    cov = _covariance(bread, s2, jac, r, [int(np.isfinite(o.diff_mm).sum()) for o in obs])
     mat = CrossingEvolution(model.sections, model.xs_m, model.cases, model.settings).materials[PARTS[0]]
     assert mat.plasticity is not None
     return ProfileFit(log_f=theta, cov_log=cov,

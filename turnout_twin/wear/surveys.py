@@ -35,7 +35,7 @@ from turnout_twin.ingest.calipri import CalipriError, ProfileSection, format_tim
 from turnout_twin.inputs import UsageError
 from turnout_twin.wear.profile_damage import GAUGE_HEIGHT_MM, profile_damage
 
-__all__ = ["SERIES_GAP_S", "split_surveys", "measured_profile_damage", "surveys_profile_damage", "read_profile_series",
+__all__ = ["SERIES_GAP_S", "split_surveys", "by_section", "measured_profile_damage", "surveys_profile_damage", "read_profile_series",
            "profile_damage_document"]
 
 #: one survey takes minutes to hours: scans further apart than this are another survey
@@ -43,6 +43,12 @@ SERIES_GAP_S = 6 * 3600.0
 DAYS_PER_YEAR = 365.25
 #: the rails in the order the block lists them
 RAIL_ORDER = ("crossing_nose", "wing_rail", "switch_rail", "stock_rail")
+
+
+def by_section(survey: Sequence[ProfileSection]) -> dict[tuple[str, float], ProfileSection]:
+    """A survey's scans by section (rail, position in m to 1e-6); of a section scanned twice within the
+    survey, the later scan in the survey's order counts (a repeated scan)."""
+    return {(s.rail, round(float(s.position_m), 6)): s for s in survey}
 
 
 def split_surveys(sections: Sequence[ProfileSection], gap_s: float = SERIES_GAP_S) -> list[list[ProfileSection]]:
@@ -92,12 +98,7 @@ def surveys_profile_damage(surveys: Sequence[Sequence[ProfileSection]], *,
     """
     if not surveys or not all(surveys):
         raise UsageError("no profile scans in the series (or an empty survey)")
-    keyed: list[dict[tuple[str, float], ProfileSection]] = []
-    for sv in surveys:
-        d: dict[tuple[str, float], ProfileSection] = {}
-        for s in sv:   # the newest scan of a section within a survey counts (a repeated scan)
-            d[(s.rail, round(float(s.position_m), 6))] = s
-        keyed.append(d)
+    keyed = [by_section(sv) for sv in surveys]
     ref = keyed[0]
     order = {r: i for i, r in enumerate(RAIL_ORDER)}
     keys = sorted(ref, key=lambda k: (order.get(k[0], len(order)), k[1]))
