@@ -108,3 +108,18 @@ def test_live_stream_updates_as_trains_pass(tmp_path):
         assert changed > MIN_CHANGED, f"{100 * changed:.2f} % of the pixels changed after two more trains"
     finally:
         rec.close()
+
+
+def test_a_viewer_that_does_not_answer_is_a_one_line_error_not_a_traceback(tmp_path):
+    # a loopback port nobody listens on: Chromium's navigation fails inside playwright, which
+    # raises its own Error; the user sees a VizError naming the step (scripts/screenshots.py
+    # prints it and exits 1)
+    import socket
+
+    from turnout_twin.viz import VizError
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with Browser() as browser:
+        with pytest.raises(VizError, match=r"headless Chromium, viewer_tabs: .*ERR_CONNECTION_REFUSED"):
+            browser.viewer_tabs(f"http://127.0.0.1:{port}/", tmp_path, ["a"])

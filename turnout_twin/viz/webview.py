@@ -15,6 +15,7 @@ playwright and PIL are imported when a browser is started, not with this module.
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -23,7 +24,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote, urlparse
@@ -252,6 +253,21 @@ def find_tabs(png: str | Path, count: int, y_range: tuple[int, int] = TAB_BAR_Y,
     return [(0.5 * (g[0] + g[-1]) / scale, y_mid) for g in groups[:count]]
 
 
+def _browser_errors(method: Callable[..., Any]) -> Callable[..., Any]:
+    """Playwright's own errors (a timeout, a crashed page, a browser that will not start) as VizError,
+    naming what was being done: the callers report VizError in one line."""
+    @functools.wraps(method)
+    def wrapped(*args: Any, **kwargs: Any) -> Any:
+        from playwright.sync_api import Error as PlaywrightError
+
+        try:
+            return method(*args, **kwargs)
+        except PlaywrightError as exc:
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise VizError(f"headless Chromium, {method.__name__.strip('_')}: {first}") from exc
+    return wrapped
+
+
 class Browser:
     """Headless Debian Chromium through playwright; only loopback requests leave the page.
 
@@ -260,7 +276,8 @@ class Browser:
     Raises
     ------
     VizError
-        No Chromium or no playwright (see :func:`browser_missing`).
+        No Chromium or no playwright (see :func:`browser_missing`); any error of playwright's
+        while starting the browser, loading a page or taking a screenshot.
     """
 
     def __init__(self, viewport: tuple[int, int] = VIEWPORT) -> None:
@@ -273,11 +290,17 @@ class Browser:
         self._pw: Any = None
         self._browser: Any = None
 
+    @_browser_errors
     def __enter__(self) -> Browser:
         from playwright.sync_api import sync_playwright
 
         self._pw = sync_playwright().start()
-        self._browser = self._pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            self._browser = self._pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        except BaseException:
+            self._pw.stop()     # the with-block's __exit__ does not run when __enter__ raises
+            self._pw = None
+            raise
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -338,6 +361,7 @@ class Browser:
                 raise VizError(f"{png}: the page was still changing after {timeout_s:.0f} s")
             page.wait_for_timeout(SETTLE_POLL_S * 1e3)
 
+    @_browser_errors
     def viewer_tabs(self, url: str, out_dir: str | Path, tabs: Sequence[str], *, prefix: str = "",
                     load_timeout_s: float = LOAD_TIMEOUT_S) -> dict[str, Any]:
         """Open the viewer at ``url``, wait for it to load, click each tab and screenshot it.
@@ -364,6 +388,7 @@ class Browser:
         page.close()
         return {"load_s": load_s, "files": files, "tab_points": points, "loaded": first}
 
+    @_browser_errors
     def report(self, html: str | Path, png: str | Path) -> dict[str, Any]:
         """Open ``report.html`` (file://), full-page screenshot; returns its images' load state."""
         page = self.page()
