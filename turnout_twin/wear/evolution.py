@@ -205,18 +205,6 @@ def _smoothing_matrix(part: np.ndarray, passes: int) -> np.ndarray:
     return out
 
 
-def _smooth_window(f: np.ndarray, part: np.ndarray, passes: int) -> np.ndarray:
-    """:func:`_smooth` of the columns of ``f`` (n, m), computed only over the cells within ``passes`` of a
-    non-zero one (a pass spreads by one cell: the rest stays zero), the same to round-off."""
-    nz = np.flatnonzero(np.any(f != 0.0, axis=1))
-    if nz.size == 0:
-        return np.zeros_like(f, dtype=float)
-    lo, hi = max(0, int(nz[0]) - passes - 1), min(part.size, int(nz[-1]) + passes + 2)
-    out = np.zeros_like(f, dtype=float)
-    out[lo:hi] = _smooth(f[lo:hi], part[lo:hi], passes)
-    return out
-
-
 class CrossingEvolution:
     """The evolving sections of one crossing under one traffic mix (see the module's docstring).
 
