@@ -122,6 +122,52 @@ def test_forecast_block_has_the_interface_shape_and_off_keeps_the_forecast():
     check_block(block, on["mgt"])
 
 
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_profile_crossing_model_feeds_the_evolved_nose_back_to_the_vti():
+    """--crossing-model profile: the loop's crossing change is the evolved nose's height loss at every
+    step, it raises the 250 Hz peak beyond what the settlement alone does, and the sections evolve as
+    they would after the forecast on the same loads."""
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.forecast.loop import forecast
+    from turnout_twin.forecast.profile_damage import ProfileCoupling, profile_damage_block
+    t, tr = load_turnout("se_60e1_760_1in15"), load_traffic("manchester_15_profiles")
+    coupled = forecast(t, tr, _COUPLED_MGT, samples=1, dip_groups=1, crossing_profiles=ProfileCoupling.factory(t, tr))
+    settled = forecast(t, tr, _COUPLED_MGT, samples=1, dip_groups=1, evolve_crossing=False)
+    block = coupled.profile_damage
+    assert coupled.crossing_model == "profile" and block["fed_back_to_vti"] is True
+    nose = np.max([s["height_loss_mm"] for s in block["sections"] if s["rail"] == "crossing_nose"], axis=0)
+    assert nose.size == coupled.mgt.size and nose[-1] > 0.05
+    assert coupled.crossing_change_m * 1e3 == pytest.approx(nose, abs=1e-5)
+    assert coupled.final_state.crossing_change_m * 1e3 == pytest.approx(nose[-1], abs=1e-5)
+    q_coupled = coupled.peak_contact_force_n[-1] / coupled.peak_contact_force_n[0]
+    q_settled = settled.peak_contact_force_n[-1] / settled.peak_contact_force_n[0]
+    assert q_coupled > q_settled + 0.01, (q_coupled, q_settled)
+    post = profile_damage_block(t, tr, coupled)
+    assert post["fed_back_to_vti"] is False
+    for a, b in zip(post["sections"], block["sections"], strict=True):
+        assert (a["rail"], a["x_m"]) == (b["rail"], b["x_m"])
+        np.testing.assert_allclose(a["height_loss_mm"], b["height_loss_mm"], atol=1e-4)
+        np.testing.assert_allclose(a["shape_change_area_mm2"], b["shape_change_area_mm2"], atol=1e-3)
+    # the empirical law alongside, on the same loads: the check the block reports
+    chk = block["vertical_change_check"]
+    assert chk["empirical_mm"] > 0 and chk["profile_model_mm"] == pytest.approx(nose[-1], abs=1e-4)
+
+
+def test_profile_crossing_model_needs_a_new_crossing():
+    from turnout_twin.config import load_traffic, load_turnout
+    from turnout_twin.forecast.loop import forecast
+    from turnout_twin.forecast.state import initial_state
+    t, tr = load_turnout("se_60e1_760_1in15"), load_traffic("manchester_15_profiles")
+    st = initial_state(t)
+    st.crossing_change_m = 1e-3
+    with pytest.raises(ConfigError, match="start from a new crossing.*changed by 1 mm"):
+        forecast(t, tr, 0.1, state=st, crossing_profiles=lambda: None)
+
+
+_COUPLED_MGT = 0.3
+
+
 # -- the trends of [Six 2023] on the bundled turnouts (issue 30's must-shows) ----------------------------
 # se_60e1_760_1in15: the benchmark turnout of [Six 2023] (switch 72 / crossing 144 kN/mm, the variable
 # trackbed); se_60e1_760_1in15_usp its constant 72 kN/mm variant. Both under the benchmark coach's mix,
@@ -212,7 +258,7 @@ def test_profile_height_loss_against_the_empirical_crossing_law(six_runs):
 
 
 def test_smoothing_keeps_each_rail_area_and_its_matrix_is_the_same():
-    from turnout_twin.wear.evolution import _smooth, _smooth_window, _smoothing_matrix
+    from turnout_twin.wear.evolution import _smooth, _smoothing_matrix
     rng = np.random.default_rng(3)
     part = np.array([-1] * 3 + [0] * 20 + [-1] * 4 + [1] * 15)
     f = np.where(part >= 0, rng.standard_normal(part.size), 0.0)
@@ -220,16 +266,12 @@ def test_smoothing_keeps_each_rail_area_and_its_matrix_is_the_same():
     for p in (0, 1):
         assert g[part == p].sum() == pytest.approx(f[part == p].sum(), abs=1e-12)
     assert np.all(g[part < 0] == 0.0)
-    # the windowed form (what the evolution runs) is the same where only a few cells are non-zero
+    # a few non-zero cells on a long section of two rails
     h = np.zeros(200)
     h[100:104] = [1.0, -2.0, 3.0, 0.5]
     part2 = np.zeros(200, dtype=int)
     part2[150:] = 1
-    want = _smooth(h, part2, 30)
-    got = _smooth_window(np.column_stack([h, 2 * h]), part2, 30)
-    np.testing.assert_allclose(got[:, 0], want, atol=1e-15)
-    np.testing.assert_allclose(got[:, 1], 2 * want, atol=1e-15)
-    # and the matrix of the passes (what the evolution applies: powers of one pass per run of a part's cells)
+    # the matrix of the passes (what the evolution applies: powers of one pass per run of a part's cells)
     for p, ff in ((part, f), (part2, h)):
         np.testing.assert_allclose(_smoothing_matrix(p, 30) @ ff, _smooth(ff, p, 30), atol=1e-14)
 

@@ -239,7 +239,9 @@ def test_cli_plan_with_a_profile_forecast_file(tmp_path) -> None:
                                        "forecast stops at 6.67 MGT (peak contact force 500 kN, model validity) and "
                                        "by then no profile limit is reached: nose height loss 0.69 mm at 4 MGT "
                                        "(alert 3 mm, weld repair), RCF index 0.062 (alert 0.5, grinding); the plan "
-                                       "names crossing_repair and tamping only")
+                                       "names crossing_repair and tamping only. With --crossing-model profile (1 "
+                                       "sample) the do-nothing forecast runs to 29.2 MGT and the nose reaches "
+                                       "1.06 mm, RCF 0.26: no profile intervention either, and no crossing_repair")
 def test_six2023_ten_year_plan_names_a_crossing_profile_intervention_with_date_and_band() -> None:
     from turnout_twin.plan.commands import plan_document
     doc = plan_document("se_60e1_760_1in15", "manchester_15_profiles", years=10.0, samples=1,
@@ -307,3 +309,35 @@ def test_compare_with_profile_damage_sets_the_supports_side_by_side(tmp_path) ->
     assert f"nose height loss, mm at {a['mgt']:g} MGT" in page
     assert f"<td>{a['crossing_nose']['height_loss_mm']:.3f}</td>" in page
     assert f"<td>{b['crossing_nose']['rcf_index']:.3f}</td>" in page
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+def test_coupled_plan_repairs_the_evolved_nose_and_starts_its_sections_new(tmp_path):
+    """plan --crossing-model profile: the crossing change the limits see is the evolved nose's height
+    loss, and a crossing repair gives a new nose that runs in again. With the crossing geometry alert
+    lowered to 0.3 mm (reached in the nose's first run-in) the first repair comes at the step where the
+    do-nothing forecast's nose passes 0.3 mm, and the next ones after about as much traffic each; a
+    repair that kept the old sections would call the next one a step later."""
+    import yaml
+
+    from turnout_twin.config.paths import config_path
+    from turnout_twin.plan.commands import plan_document
+    d = yaml.safe_load(config_path("limits", "default").read_text())
+    d["crossing_geometry_change"].update(alert_mm=0.3, intervention_mm=2.5, immediate_action_mm=4.0)
+    lim = tmp_path / "low_crossing_alert.yaml"
+    lim.write_text(yaml.safe_dump(d))
+    doc = plan_document("se_60e1_760_1in15", "manchester_15_profiles", years=0.1, samples=1, limits=str(lim),
+                        start_date=dt.date(2027, 1, 1), crossing_model="profile")
+    assert doc["crossing_model"] == "profile" and doc["rail_profile_source"] == "forecast"
+    repairs = [e["mgt"] for e in doc["interventions"] if e["kind"] == "crossing_repair"]
+    assert len(repairs) >= 2, doc["interventions"]
+    # until the first repair the regime's run is the do-nothing forecast: the repair comes at the end of
+    # the step in which the untreated nose (that forecast's own block) passes the alert
+    worst = doc["rail_profile_worst"]
+    grid, h = np.array(worst["mgt"]), np.array(worst["crossing_nose"]["height_loss_mm"])
+    i = int(np.argmax(h >= 0.3))
+    assert i > 0, h
+    assert repairs[0] == pytest.approx(grid[i], abs=1e-3), (repairs, grid[i - 1:i + 1], h[i - 1:i + 1])
+    gaps = np.diff([0.0] + repairs)
+    assert gaps.min() > 0.5 * gaps.max(), gaps

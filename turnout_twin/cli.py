@@ -266,6 +266,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed-points", type=SPEED_POINTS, default=1, metavar="P", help="speeds per train type (default 1: the mean)")
     p.add_argument("--profile-damage", action="store_true",
                    help="also evolve the crossing's rail profiles (wear, plastic deformation, RCF): the profile_damage block")
+    p.add_argument("--crossing-model", choices=("empirical", "profile"), default="empirical",
+                   help="the loop's crossing change: the empirical law (default) or the evolved nose profile, fed "
+                        "back to the VTI (implies the profile_damage block; slow)")
     _add_json(p)
 
     # plan / compare: handlers in turnout_twin/plan/cli.py
@@ -278,6 +281,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--limits", metavar="CFG", help="limits: path or bundled name (config/limits; default default)")
         p.add_argument("--samples", type=SAMPLES, metavar="N", help=samples_help)
         p.add_argument("--seed", type=SEED, default=0, metavar="S", help="random seed of the sampling")
+        p.add_argument("--crossing-model", choices=("empirical", "profile"), default="empirical",
+                       help="the crossing change of every forecast: the empirical law (default) or the evolved "
+                            "nose profile fed back to the VTI (implies --profile-damage; slow)")
         p.add_argument("--dip-groups", type=GROUPS, metavar="G", help="merge the traffic's dips into G groups (default 3)")
         p.add_argument("--start-date", metavar="YYYY-MM-DD", help="date of the start (default today, UTC)")
         p.add_argument("--out", metavar="DIR", help="also write the JSON and report.html (plan: and plan.rrd) into DIR")

@@ -16,7 +16,8 @@ def run_forecast(args: argparse.Namespace) -> dict[str, Any]:
     """``forecast --turnout CFG --traffic CFG --to-mgt X [--json]``."""
     out = forecast_document(args.turnout, args.traffic, args.to_mgt, samples=args.samples or DEFAULT_SAMPLES,
                             seed=args.seed, dip_groups=args.dip_groups, speed_points=args.speed_points,
-                            profile_damage=bool(getattr(args, "profile_damage", False)))
+                            profile_damage=bool(getattr(args, "profile_damage", False)),
+                            crossing_model=getattr(args, "crossing_model", None) or "empirical")
     if not args.json:
         worst = max(out["bearers"], key=lambda b: b["settlement_mm"][-1])["id"] if out["bearers"] else "-"
         print(f"{out['traffic']} over {out['turnout']} to {args.to_mgt:g} MGT: max settlement "

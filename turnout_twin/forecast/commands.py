@@ -21,10 +21,12 @@ DEFAULT_SAMPLES = 5      # nominal + 4 draws: bands at a 5x cost (the [Civil-Com
 
 def forecast_document(turnout: str, traffic: str, to_mgt: float, *, samples: int = DEFAULT_SAMPLES, seed: int = 0,
                       dip_groups: int | None = None, speed_points: int = 1,
-                      profile_damage: bool = False) -> dict[str, Any]:
+                      profile_damage: bool = False, crossing_model: str = "empirical") -> dict[str, Any]:
     """The ``forecast --json`` document: the iterative damage forecast of `turnout` (a config name or
     path) under `traffic` to `to_mgt` MGT, with `samples` Monte-Carlo samples behind the bands;
-    `profile_damage` adds the evolved crossing profiles (:mod:`turnout_twin.forecast.profile_damage`).
+    `profile_damage` adds the evolved crossing profiles (:mod:`turnout_twin.forecast.profile_damage`)
+    after the forecast; `crossing_model` "profile" evolves them inside the loop instead, as the loop's
+    crossing change (the block then comes with it).
 
     Raises:
         UsageError: a horizon or sample count out of range, or a turnout without a crossing.
@@ -38,12 +40,19 @@ def forecast_document(turnout: str, traffic: str, to_mgt: float, *, samples: int
     t, tr = load_turnout(turnout), load_traffic(traffic)
     if t.crossing is None:
         raise UsageError(f"turnout {t.name} has no crossing: the forecast runs on the crossing panel")
-    if profile_damage:
+    from turnout_twin.forecast.profile_damage import CROSSING_MODELS
+    if crossing_model not in CROSSING_MODELS:
+        raise UsageError(f"crossing model {crossing_model!r}: expected one of {', '.join(CROSSING_MODELS)}")
+    coupling = None
+    if crossing_model == "profile":
+        from turnout_twin.forecast.profile_damage import ProfileCoupling
+        coupling = ProfileCoupling.factory(t, tr)
+    elif profile_damage:
         from turnout_twin.forecast.profile_damage import check_profile_damage_inputs
         check_profile_damage_inputs(t)
     res = forecast(t, tr, to_mgt, samples=samples, seed=seed, progress=True, dip_groups=dip_groups,
-                   speed_points=speed_points)
-    if profile_damage:
+                   speed_points=speed_points, crossing_profiles=coupling)
+    if profile_damage and coupling is None:
         from turnout_twin.forecast.profile_damage import profile_damage_block
         res.profile_damage = profile_damage_block(t, tr, res)
     return res.to_json_dict()

@@ -195,6 +195,7 @@ class ForecastResult:
     stopped: str = ""                     # why the run ended before to_mgt ("" = it reached to_mgt)
     void_gap_m: np.ndarray | None = None  # (S, B, 2) nominal run: the void gaps of the reported bearer ends
     profile_damage: dict[str, Any] | None = None   # the evolved rail profiles (forecast/profile_damage.py), when asked
+    crossing_model: str = "empirical"     # what the loop's crossing change is (profile_damage.CROSSING_MODELS)
 
     def to_message_fields(self, *, stiffness_source: str = "config", plan_follows: bool = False) -> dict[str, Any]:
         """The fields of ``turnout_twin_msgs/Forecast`` (SI; bearer-major ``b * steps + s``), header excluded.
@@ -241,7 +242,7 @@ class ForecastResult:
             })
         return {
             "turnout": self.turnout_id, "traffic": self.traffic_id, "settlement_model": self.settlement_model,
-            "start_mgt": self.start_mgt,
+            "start_mgt": self.start_mgt, "crossing_model": self.crossing_model,
             "mgt": self.mgt.round(6).tolist(), "days": self.days.round(3).tolist(),
             "bearers": bearers,
             "crossing_geometry_change_mm": (self.crossing_change_m * mm).round(5).tolist(),
@@ -300,6 +301,9 @@ class _Run:
     stopped: str = ""
     bearer_ids: tuple = ()
     bearer_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    coupling: Any = None          # forecast.profile_damage.ProfileCoupling of a coupled run
+    empirical_change_m: float = 0.0   # a coupled run: the empirical law's crossing change on its loads (the check)
+    first_record: int = 0             # the coupling's record at this run's start
 
 
 def _lognormal(rng: np.random.Generator, cv: float, size=None) -> np.ndarray:
@@ -348,6 +352,7 @@ class _Context:
         self.evolve_voids = False
         self.elements_per_bay = ELEMENTS_PER_BAY
         self.pool = None   # threads for the passages of the mix (forecast(): one sample at a time)
+        self.crossing_profiles: Any = None   # ProfileCoupling factory: the loop's crossing change is the profile's
 
     def bogie(self, name: str, half_gauge: float) -> BogieModel:
         if name not in self.bogies:
@@ -424,6 +429,12 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
                             None if c is None else float(c.transition_x_m), dip_side=1 if DIP_SIDE == "6ft" else 0)
         wheel_static = max(ctx.bogies[m.vehicle].nominal_wheel_load_n for m in ctx.mix)
     st = state.copy()
+    coupling = None
+    if ctx.crossing_profiles is not None:
+        # the state's own sections when it comes from a coupled forecast (a plan's segments), else new ones
+        coupling = st.crossing_profiles if st.crossing_profiles is not None else ctx.crossing_profiles()
+    st.crossing_profiles = coupling
+    first_record = len(coupling.records) - 1 if coupling is not None else 0
     run = _Run([st.mgt], [st.axles], [st.settlement_m[rep].copy()], [st.crossing_change_m],
                [ctx.dmap.apply(st.crossing_change_m)[0]], [], [], [], st)
     caps = params.steps
@@ -459,14 +470,25 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
         if not ctx.evolve_crossing:
             g = 0.0
         dn = min(dn, axles_for_increment(st.crossing_axles, g, caps.max_crossing_increment_m, params.crossing))
+        if coupling is not None and coupling.rate_m_per_axle > 0:
+            # the same cap on the profile's lowering, sized from the last step's rate (the empirical
+            # law's cap above sizes the first: its rate is largest on the new crossing, as the ratchet's)
+            dn = min(dn, caps.max_crossing_increment_m / coupling.rate_m_per_axle)
         if max_dn is not None:
             dn = min(dn, float(max_dn))
         dn = max(dn, 1.0)
         land = abs((st.mgt + dn / ctx.axles_per_mgt) - target) * ctx.axles_per_mgt < 1e-6 * max(dn, 1.0)
         run.loads.append(StepLoads(st.mgt, st.crossing_axles, dn, ctx.weights.copy(), *loads))
         st.settlement_m[rep] += rate * dn
-        st.crossing_change_m += g * float(reference_change(st.crossing_axles + dn, params.crossing)
-                                          - reference_change(st.crossing_axles, params.crossing))
+        d_empirical = g * float(reference_change(st.crossing_axles + dn, params.crossing)
+                                - reference_change(st.crossing_axles, params.crossing))
+        if coupling is None:
+            st.crossing_change_m += d_empirical
+        else:
+            run.empirical_change_m += d_empirical
+            if ctx.evolve_crossing:
+                coupling.advance(dn, qm)
+            st.crossing_change_m = coupling.change_m
         st.crossing_axles += dn
         st.axles += dn
         st.mgt = target if land else st.mgt + dn / ctx.axles_per_mgt
@@ -483,6 +505,7 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
     st.crossing_section_rails = ctx.dmap.section_rails
     st.crossing_section_position_m = ctx.dmap.section_position_m.copy()
     run.state = st
+    run.coupling, run.first_record = coupling, first_record
     run.bearer_ids = tuple(tm.bearer_ids[i] for i in np.flatnonzero(loaded))
     run.bearer_x = tm.bearer_x[loaded]
     return run
@@ -505,7 +528,7 @@ def forecast(turnout: Turnout, traffic: Traffic, to_mgt: float, *, state: Foreca
              checkpoints_mgt: tuple[float, ...] = (), evolve_crossing: bool = True, structural: bool = False,
              stop: Any = None, rate_factor: Any = None, evolve_voids: bool = False,
              threads: int | None = None, cancel: Any = None,
-             elements_per_bay: int = ELEMENTS_PER_BAY) -> ForecastResult:
+             elements_per_bay: int = ELEMENTS_PER_BAY, crossing_profiles: Any = None) -> ForecastResult:
     """Forecast settlement and crossing change from ``state`` (default: new) to ``to_mgt``.
 
     Args:
@@ -540,6 +563,12 @@ def forecast(turnout: Turnout, traffic: Traffic, to_mgt: float, *, state: Foreca
         cancel: a ``threading.Event``; once set, every sample ends after its current step and
             samples not yet started do not start (a node that stops does not wait for a pool
             of samples to drain).
+        crossing_profiles: a :meth:`ProfileCoupling.factory <turnout_twin.forecast.profile_damage.
+            ProfileCoupling.factory>`: every sample evolves the crossing's sections with its steps and
+            its crossing change is the nose's height loss (the profile fed back to the VTI); the
+            result's ``profile_damage`` block is the nominal sample's, ``crossing_model`` "profile".
+            The sections start new, or continue the state's ``crossing_profiles`` (a coupled
+            forecast's final state); a state whose crossing changed without them is refused.
 
     Raises:
         ConfigError: bad arguments (names them), bad damage config.
@@ -566,6 +595,11 @@ def forecast(turnout: Turnout, traffic: Traffic, to_mgt: float, *, state: Foreca
     ctx.structural, ctx.stop, ctx.rate_factor = bool(structural), stop, rate_factor
     ctx.evolve_voids = bool(evolve_voids)
     ctx.cancel = cancel
+    if crossing_profiles is not None and state.crossing_change_m > 0 and state.crossing_profiles is None:
+        raise ConfigError(f"the coupled crossing profiles start from a new crossing, but the state's crossing has "
+                          f"changed by {state.crossing_change_m * 1e3:.3g} mm: forecast from it with the empirical "
+                          "crossing model")
+    ctx.crossing_profiles = crossing_profiles
     if int(elements_per_bay) < 1:
         raise ConfigError(f"elements_per_bay must be >= 1, got {elements_per_bay!r}")
     ctx.elements_per_bay = int(elements_per_bay)
@@ -640,4 +674,8 @@ def forecast(turnout: Turnout, traffic: Traffic, to_mgt: float, *, state: Foreca
         structural=_structural(nom), stopped=nom.stopped, void_gap_m=np.array(nom.gaps))
     prog.finished(res.steps)
     res.wall_time_s = time.perf_counter() - t0
+    if nom.coupling is not None:
+        res.crossing_model = "profile"
+        res.profile_damage = nom.coupling.block((state.crossing_change_m + nom.empirical_change_m) * 1e3,
+                                                first=nom.first_record)
     return res

@@ -9,6 +9,7 @@ every change (turnout_twin.persist) so a restarted node starts from them, not th
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -50,7 +51,11 @@ class ForecastState:
       ``crossing_axles`` (N since the crossing was new: eqs. 1-3 need it), and the
       geometry it implies (``crossing_lowering_m`` per section = d x basis,
       ``crossing_dip_increase_m``; sections and basis in ``crossing_section_*``);
-    - traffic carried: ``mgt``, ``axles``, ``days`` (calendar days since the start).
+    - traffic carried: ``mgt``, ``axles``, ``days`` (calendar days since the start);
+    - ``crossing_profiles``: the evolved crossing sections of a forecast run with the profile
+      crossing model (forecast/profile_damage.ProfileCoupling), so the next forecast from this
+      state (a plan's next segment) continues them. In memory only: :meth:`to_dict` leaves it
+      out, and a state read back has none.
     """
 
     turnout_id: str
@@ -70,6 +75,7 @@ class ForecastState:
     mgt: float = 0.0
     axles: float = 0.0
     days: float = 0.0
+    crossing_profiles: Any = field(default=None, compare=False, repr=False)
 
     @property
     def crossing_lowering_m(self) -> np.ndarray:
@@ -79,7 +85,9 @@ class ForecastState:
         return replace(self, settlement_m=self.settlement_m.copy(), void_gap_m=self.void_gap_m.copy(),
                        trackbed_stiffness_n_per_m=self.trackbed_stiffness_n_per_m.copy(),
                        trackbed_stiffness_std_n_per_m=None if self.trackbed_stiffness_std_n_per_m is None
-                       else self.trackbed_stiffness_std_n_per_m.copy())
+                       else self.trackbed_stiffness_std_n_per_m.copy(),
+                       crossing_profiles=None if self.crossing_profiles is None
+                       else copy.deepcopy(self.crossing_profiles))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able dict (SI; arrays as nested lists)."""

@@ -19,7 +19,8 @@ def run_plan_cli(args: argparse.Namespace) -> dict[str, Any]:
                         dip_groups=args.dip_groups or 3, start_date=parse_start_date(args.start_date),
                         stiffness=args.stiffness, out=args.out,
                         profile_forecast=getattr(args, "profile_forecast", None),
-                        profile_damage=bool(getattr(args, "profile_damage", False)))
+                        profile_damage=bool(getattr(args, "profile_damage", False)),
+                        crossing_model=getattr(args, "crossing_model", None) or "empirical")
     if not args.json:
         fi = doc["first_intervention"]
         print(f"{doc['counts']} over {args.years:g} years; first: "
@@ -40,6 +41,7 @@ def run_compare_cli(args: argparse.Namespace) -> dict[str, Any]:
                            regime=args.regime or "condition_based", limits=args.limits or "default",
                            samples=args.samples or 1, seed=args.seed, dip_groups=args.dip_groups or 3,
                            start_date=parse_start_date(args.start_date), out=args.out,
-                           profile_damage=bool(getattr(args, "profile_damage", False)))
+                           profile_damage=bool(getattr(args, "profile_damage", False)),
+                           crossing_model=getattr(args, "crossing_model", None) or "empirical")
     print(format_table(doc), file=sys.stderr)
     return doc

@@ -72,18 +72,22 @@ def _claim(out: str | None) -> Path | None:
 
 
 def _settings(years: float, samples: int, seed: int, dip_groups: int, start_date: dt.date | None,
-              workers: int | None, profile_damage: bool = False):
+              workers: int | None, profile_damage: bool = False, crossing_model: str = "empirical"):
+    from turnout_twin.forecast.profile_damage import CROSSING_MODELS
+
     from .planner import PlanSettings
+    if crossing_model not in CROSSING_MODELS:
+        raise UsageError(f"crossing model {crossing_model!r}: expected one of {', '.join(CROSSING_MODELS)}")
     return PlanSettings(years=years, samples=samples, seed=seed, dip_groups=dip_groups,
                         start_date=start_date or parse_start_date(None), workers=workers,
-                        profile_damage=profile_damage)
+                        profile_damage=profile_damage or crossing_model == "profile", crossing_model=crossing_model)
 
 
 def plan_document(turnout: str, traffic: str, *, years: float = 10.0, regime: str = "condition_based",
                   limits: str = "default", samples: int = 3, seed: int = 0, dip_groups: int = 3,
                   start_date: dt.date | None = None, stiffness: str | None = None, out: str | None = None,
                   workers: int | None = None, profile_forecast: str | None = None,
-                  profile_damage: bool = False) -> dict[str, Any]:
+                  profile_damage: bool = False, crossing_model: str = "empirical") -> dict[str, Any]:
     """The ``plan --json`` document: limits, the time each is reached and the interventions of
     `regime` over `years`.
 
@@ -93,6 +97,9 @@ def plan_document(turnout: str, traffic: str, *, years: float = 10.0, regime: st
             ``profile_damage`` block: the rail profile interventions), as ``forecast --profile-damage``.
         profile_forecast: a ``forecast --json`` file whose ``profile_damage`` block the rail profile
             interventions are planned on (else the plan's own forecast's block, when it has one).
+        crossing_model: "profile": every forecast of the plan runs on the evolved nose (its height loss
+            is the crossing change the limits and the loop's crossing repair see; implies
+            ``profile_damage``), as ``forecast --crossing-model profile``; slow.
         workers: processes for the samples (default: one per core; a fleet task passes 1, a Dask
             worker being a daemon process of a cluster that already has one per core).
 
@@ -113,10 +120,10 @@ def plan_document(turnout: str, traffic: str, *, years: float = 10.0, regime: st
     k = sd = None
     if stiffness:
         k, sd = _stiffness(stiffness, t)
-    if profile_damage:
+    settings = _settings(years, samples, seed, dip_groups, start_date, workers, profile_damage, crossing_model)
+    if settings.profile_damage:
         from turnout_twin.forecast.profile_damage import check_profile_damage_inputs
         check_profile_damage_inputs(t)
-    settings = _settings(years, samples, seed, dip_groups, start_date, workers, profile_damage)
     out_dir = _claim(out)
     print(f"turnout-twin plan: {t.name} under {tr.name}, {settings.years:g} years "
           f"({settings.years * tr.mgt_per_year:.1f} MGT), regime {reg.name}, {settings.samples} samples",
@@ -155,7 +162,8 @@ def _add_lateral_figure(doc: dict[str, Any], turnout: str, traffic: Traffic, sce
 def compare_document(turnout: str, traffic: str, scenarios: Sequence[str], *, years: float = 10.0,
                      regime: str = "condition_based", limits: str = "default", samples: int = 1, seed: int = 0,
                      dip_groups: int = 3, start_date: dt.date | None = None, out: str | None = None,
-                     workers: int | None = None, profile_damage: bool = False) -> dict[str, Any]:
+                     workers: int | None = None, profile_damage: bool = False,
+                     crossing_model: str = "empirical") -> dict[str, Any]:
     """The ``compare --json`` document: the plan of each scenario (bundled names or paths) side by side.
 
     ``profile_damage``: each scenario's plan evolves the crossing's rail profiles on its own do-nothing
@@ -186,13 +194,13 @@ def compare_document(turnout: str, traffic: str, scenarios: Sequence[str], *, ye
     # every scenario's regime and limits are checked before the first (long) run
     lim0 = load_limits(limits, speed_kmh=100.0)
     load_regime(regime, known_limits=tuple(lim0.names()), profile_limits=lim0.profile_limit_map())
-    if profile_damage:
+    settings = _settings(years, samples, seed, dip_groups, start_date, workers, profile_damage, crossing_model)
+    if settings.profile_damage:
         from turnout_twin.forecast.profile_damage import check_profile_damage_inputs
 
         from .scenario import apply_scenario
         for sc in loaded:
             check_profile_damage_inputs(apply_scenario(sc, t, tr)[0])
-    settings = _settings(years, samples, seed, dip_groups, start_date, workers, profile_damage)
     out_dir = _claim(out)
     doc = compare(t, tr, loaded, limits=limits, regime=regime, settings=settings)
     _add_lateral_figure(doc, turnout, tr, loaded)

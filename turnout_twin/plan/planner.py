@@ -58,6 +58,10 @@ class PlanSettings:
     workers: int | None = None   # processes for the samples (None: 2 when there are several samples and cores)
     threads: int | None = None   # threads of each forecast (forecast(threads=...)); 1 inside a process pool
     profile_damage: bool = False  # evolve the crossing's rail profiles on the do-nothing forecast (its block)
+    # the loop's crossing change in every forecast of the plan: "empirical" (the [Civil-Comp 2024] law) or
+    # "profile" (the evolved nose, fed back to the VTI; forecast/profile_damage.ProfileCoupling); with
+    # "profile" the do-nothing forecast's block is its own coupled one
+    crossing_model: str = "empirical"
 
 
 def line_speed_kmh(traffic: Traffic) -> float:
@@ -124,6 +128,7 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
     state = initial_state(turnout, trackbed_stiffness_n_per_m=k)
     if start is not None:
         state.crossing_change_m, state.crossing_axles = start.crossing_change_m, start.crossing_axles
+        state.crossing_profiles = start.crossing_profiles
         state.mgt, state.axles, state.days = start.mgt, start.axles, start.days
         state.settlement_m = start.settlement_m.copy()
     k0 = np.array(k, float)
@@ -217,6 +222,7 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
             st.crossing_change_m = 0.0
             st.crossing_axles = 0.0
             st.crossing_dip_increase_m = 0.0
+            st.crossing_profiles = None     # a coupled forecast starts the repaired crossing's sections new
             where = ["crossing"]
         elif kind == "pad_renewal":
             st.trackbed_stiffness_n_per_m = k0.copy()
@@ -230,12 +236,14 @@ def _regime_run(turnout, traffic, params, k, limits: LimitSet, regime: Regime, h
             ev["state_after"] = _summary(st, rep, x_rep, limits)
         events.append(ev)
 
+    coupling = _coupling(turnout, traffic, settings)
     while box["state"].mgt < horizon - 1e-9 and stops < 10_000:
         state = box["state"]
         marks = tuple(sorted(m for m in list(due.values()) + [next_age] if state.mgt + 1e-9 < m < horizon))
         res = forecast(turnout, traffic, horizon, state=state, params=params, samples=1, progress=False,
                        dip_groups=settings.dip_groups, checkpoints_mgt=marks, stop=stop, rate_factor=rate_factor,
-                       structural=settings.structural and nominal, threads=settings.threads)
+                       structural=settings.structural and nominal, threads=settings.threads,
+                       crossing_profiles=coupling)
         segments.append(res)
         state = box["state"] = res.final_state.copy()
         why = res.stopped
@@ -303,12 +311,22 @@ def _run_jobs(jobs: list, workers: int) -> list:
     return out
 
 
+def _coupling(turnout, traffic, settings: PlanSettings):
+    """The ProfileCoupling factory of a plan job with the profile crossing model (made in the job's own
+    process: it holds the load cases' VTI results), else None."""
+    if settings.crossing_model != "profile":
+        return None
+    from turnout_twin.forecast.profile_damage import ProfileCoupling
+    return ProfileCoupling.factory(turnout, traffic)
+
+
 def _do_nothing(turnout, traffic, horizon: float, settings: PlanSettings, state0, limits: LimitSet, rep):
     valid = _validity(limits, rep)
     res = forecast(turnout, traffic, horizon, samples=settings.samples, seed=settings.seed, progress=False,
                    dip_groups=settings.dip_groups, stop=lambda st, q, run: valid(st, q), state=state0,
-                   structural=settings.structural, threads=settings.threads)
-    if settings.profile_damage:
+                   structural=settings.structural, threads=settings.threads,
+                   crossing_profiles=_coupling(turnout, traffic, settings))
+    if settings.profile_damage and res.profile_damage is None:
         from turnout_twin.forecast.profile_damage import profile_damage_block
         res.profile_damage = profile_damage_block(turnout, traffic, res)
     return res
@@ -445,7 +463,7 @@ def run_plan(turnout: Turnout, traffic: Traffic, *, limits: LimitSet | str = "de
         "line_speed_kmh": limits.speed_kmh, "horizon_years": float(settings.years), "horizon_mgt": round(horizon, 4),
         "start_mgt": float(start_mgt),
         "mgt_per_year": round(traffic.mgt_per_year, 4), "start_date": settings.start_date.isoformat(),
-        "samples": settings.samples,
+        "samples": settings.samples, "crossing_model": settings.crossing_model,
         "limits": lim_rows,
         "first_limit": None if first_limit is None else {k: first_limit[k] for k in ("name", "location", "reached_mgt",
                                                                                      "reached_date")},
