@@ -302,8 +302,7 @@ class _Run:
     bearer_ids: tuple = ()
     bearer_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
     coupling: Any = None          # forecast.profile_damage.ProfileCoupling of a coupled run
-    empirical_change_m: float = 0.0   # a coupled run: the empirical law's crossing change on its loads (the check)
-    first_record: int = 0             # the coupling's record at this run's start
+    first_record: int = 0         # the coupling's record at this run's start
 
 
 def _lognormal(rng: np.random.Generator, cv: float, size=None) -> np.ndarray:
@@ -485,7 +484,7 @@ def _run(ctx: _Context, state: ForecastState, params: DamageParams, stiffness: n
         if coupling is None:
             st.crossing_change_m += d_empirical
         else:
-            run.empirical_change_m += d_empirical
+            coupling.empirical_m += d_empirical
             if ctx.evolve_crossing:
                 coupling.advance(dn, qm)
             st.crossing_change_m = coupling.change_m
@@ -676,6 +675,5 @@ def forecast(turnout: Turnout, traffic: Traffic, to_mgt: float, *, state: Foreca
     res.wall_time_s = time.perf_counter() - t0
     if nom.coupling is not None:
         res.crossing_model = "profile"
-        res.profile_damage = nom.coupling.block((state.crossing_change_m + nom.empirical_change_m) * 1e3,
-                                                first=nom.first_record)
+        res.profile_damage = nom.coupling.block(first=nom.first_record)
     return res

@@ -130,7 +130,8 @@ class ProfileCoupling:
         self.n_cases, self.settings_name = n_cases, settings_name
         self.records = [self.evolution.record()]
         self.reference = reference      # shared by the factory's couplings: {"q_first": N}
-        self.updates = 0
+        # the empirical law's crossing change on the same loads since these sections were new (the check)
+        self.empirical_m = 0.0
         self.rate_m_per_axle = 0.0      # the last step's growth of the height loss, for the loop's step cap
         self.wall_s = 0.0               # time spent evolving the sections (the rest is the loop's VTI)
 
@@ -157,17 +158,16 @@ class ProfileCoupling:
         q_first = self.reference.setdefault("q_first", float(q_n))
         before = self.change_m
         scale = float(q_n / q_first) if q_first > 0 else 1.0
-        self.updates += self.evolution.advance(float(d_axles), load_scale=scale)
+        self.evolution.advance(float(d_axles), load_scale=scale)
         self.records.append(self.evolution.record())
         self.rate_m_per_axle = max(0.0, self.change_m - before) / d_axles if d_axles > 0 else 0.0
         self.wall_s += time.perf_counter() - t0
 
-    def block(self, empirical_mm: float, *, first: int = 0) -> dict[str, Any]:
+    def block(self, *, first: int = 0) -> dict[str, Any]:
         """The ``profile_damage`` block of a forecast whose loop ran on this coupling (its nominal sample),
-        from record ``first`` (the forecast's start: a continued coupling holds earlier ones);
-        ``empirical_mm`` is the law's crossing change run alongside."""
-        return _block(self.records[first:], self.evolution, self.n_cases, self.settings_name, empirical_mm,
-                      self.wall_s, fed_back=True)
+        from record ``first`` (the forecast's start: a continued coupling holds earlier ones)."""
+        return _block(self.records[first:], self.evolution, self.n_cases, self.settings_name,
+                      self.empirical_m * 1e3, self.wall_s, fed_back=True)
 
 
 def _block(records: list[list[dict[str, Any]]], ev: Any, n_cases: int, settings_name: str, empirical_mm: float,
